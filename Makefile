@@ -25,12 +25,12 @@ MSGS_PKG   := cable_transport_msgs
 MSGS_BUILD := $(VENV)/.build/$(MSGS_PKG)
 MSGS_SRCS  := $(MSGS_PKG)/CMakeLists.txt $(MSGS_PKG)/package.xml $(wildcard $(MSGS_PKG)/msg/*.msg)
 
-PY_PKGS    := cable_transport sim_node controller_node teleop_node cable_transport_tools
+PY_PKGS    := cable_transport cable_transport_ros sim_node controller_node teleop_node cable_transport_tools
 PY_SETUP   := $(foreach p,$(PY_PKGS),$(p)/setup.py $(p)/setup.cfg $(p)/package.xml)
 
 ROS_WS     := ros_ws
 COLCON_STAMP := $(ROS_WS)/build/.colcon.stamp
-# Everything colcon builds from (sources of the 6 packages), minus generated files.
+# Everything colcon builds from (sources of the 7 packages), minus generated files.
 COLCON_SRCS = $(shell find $(MSGS_PKG) $(PY_PKGS) -type f \
                 -not -path '*/__pycache__/*' -not -path '*.egg-info*' -not -path '*/build/*' \
                 -not -path '*/.pytest_cache/*' -not -path '*/.hypothesis/*' -not -name '*.pyc')
@@ -145,7 +145,7 @@ colcon-check: $(COLCON_STAMP)
 	    $(ABS_VENV)/bin/python -c 'import cable_transport_msgs.msg as m, sim_node, os; \
 	        assert m.__file__.startswith("$(abspath $(ROS_WS))/install"), m.__file__; \
 	        from cable_transport_msgs.msg import SystemState; SystemState()'
-	@echo "colcon: $(ROS_WS)/install has the 6 packages and $(words $(COLCON_EXES)) executables under lib/<pkg>/"
+	@echo "colcon: $(ROS_WS)/install has the 7 packages and $(words $(COLCON_EXES)) executables under lib/<pkg>/"
 
 # ---------------------------------------------------------------------------- lint
 lint-docker: $(STAMPS)/requirements

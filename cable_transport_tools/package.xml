@@ -13,6 +13,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>cable_transport</exec_depend>
+  <exec_depend>cable_transport_ros</exec_depend>
   <exec_depend>cable_transport_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 

@@ -32,6 +32,7 @@ RUN python3 -c 'import numpy; print("numpy==" + numpy.__version__)' > /tmp/const
 WORKDIR /ws
 COPY cable_transport_msgs src/cable_transport_msgs
 COPY cable_transport src/cable_transport
+COPY cable_transport_ros src/cable_transport_ros
 COPY sim_node src/sim_node
 COPY controller_node src/controller_node
 COPY teleop_node src/teleop_node

@@ -16,6 +16,7 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>cable_transport</exec_depend>
+  <exec_depend>cable_transport_ros</exec_depend>
   <exec_depend>cable_transport_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -12,6 +12,7 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>cable_transport</exec_depend>
+  <exec_depend>cable_transport_ros</exec_depend>
   <exec_depend>cable_transport_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

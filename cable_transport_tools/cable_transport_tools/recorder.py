@@ -406,16 +406,17 @@ def _batching_executor(base: type) -> type:
     """
 
     class BatchingExecutor(base):  # type: ignore[misc, valid-type]
-        def _wait_for_ready_callbacks(self, *args: Any, **kwargs: Any):  # noqa: ANN202
+        def spin_once(self, timeout_sec: Any = None) -> None:
             time.sleep(BATCH_S)
-            yield from super()._wait_for_ready_callbacks(*args, **kwargs)
+            super().spin_once(timeout_sec)
 
     return BatchingExecutor
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from cable_transport_ros.executor import LeanExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.utilities import remove_ros_args
 
     argv = list(sys.argv if argv is None else argv)
@@ -426,7 +427,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     status = 0
     try:
         node = make_recorder_node()
-        executor = _batching_executor(SingleThreadedExecutor)()
+        executor = _batching_executor(LeanExecutor)()
         executor.add_node(node)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -14,8 +14,9 @@ from functools import partial
 
 import numpy as np
 import rclpy
+from cable_transport_ros.executor import LeanExecutor
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from rclpy.task import Future
@@ -207,7 +208,7 @@ def main(args: list[str] | None = None) -> int:
     node, rc = None, 0
     try:
         node = SimNode()
-        executor = SingleThreadedExecutor()
+        executor = LeanExecutor()
         executor.add_node(node)
         executor.spin_until_future_complete(node.finished)
         deadline = time.monotonic() + FLUSH_S  # let DDS deliver the final state/diagnostics

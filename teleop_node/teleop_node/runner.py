@@ -6,7 +6,8 @@ import sys
 from typing import Callable, Optional
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from cable_transport_ros.executor import LeanExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from cable_transport.errors import ConfigError
@@ -18,7 +19,7 @@ def run(factory: Callable[[], Node], prog: str, args: Optional[list[str]] = None
     node = None
     try:
         node = factory()
-        executor = SingleThreadedExecutor()
+        executor = LeanExecutor()
         executor.add_node(node)
         done = getattr(node, "done", None)
         if done is not None:

@@ -1,0 +1,1 @@
+"""rclpy helpers shared by the cable_transport node packages (no core code here)."""
