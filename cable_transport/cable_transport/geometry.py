@@ -109,6 +109,49 @@ def rot_to_quat(R: Array) -> Array:
     return q / np.linalg.norm(q)
 
 
+def rots_to_quats(R: Array) -> Array:
+    """:func:`rot_to_quat` of a stack of rotations R (n, 3, 3) -> (n, 4) [w, x, y, z], w >= 0,
+    vectorised. Shepperd's method: row k of the symmetric matrix
+    K = [[1+d0, a, b, c], [a, 1+d1, e, f], [b, e, 1+d2, g], [c, f, g, 1+d3]] (d0 = tr R,
+    d1 = r00 - r11 - r22, ...; a = r21 - r12, b = r02 - r20, c = r10 - r01, e = r01 + r10,
+    f = r02 + r20, g = r12 + r21) is 4 q_k q, taken for the largest diagonal entry."""
+    R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
+    n = len(R)
+    r00, r11, r22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
+    K = np.empty((n, 4, 4))
+    K[:, 0, 0] = 1.0 + r00 + r11 + r22
+    K[:, 1, 1] = 1.0 + r00 - r11 - r22
+    K[:, 2, 2] = 1.0 - r00 + r11 - r22
+    K[:, 3, 3] = 1.0 - r00 - r11 + r22
+    K[:, 0, 1] = K[:, 1, 0] = R[:, 2, 1] - R[:, 1, 2]
+    K[:, 0, 2] = K[:, 2, 0] = R[:, 0, 2] - R[:, 2, 0]
+    K[:, 0, 3] = K[:, 3, 0] = R[:, 1, 0] - R[:, 0, 1]
+    K[:, 1, 2] = K[:, 2, 1] = R[:, 0, 1] + R[:, 1, 0]
+    K[:, 1, 3] = K[:, 3, 1] = R[:, 0, 2] + R[:, 2, 0]
+    K[:, 2, 3] = K[:, 3, 2] = R[:, 1, 2] + R[:, 2, 1]
+    k = np.argmax(np.diagonal(K, axis1=1, axis2=2), axis=1)
+    q = K[np.arange(n), k]
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q[q[:, 0] < 0.0] *= -1.0
+    return q
+
+
+def so3_exp_rows(phi: Array) -> Array:
+    """:func:`so3_exp` of every row of phi (n, 3) [rad] -> (n, 3, 3), vectorised (the same
+    second-order Taylor expansion below 1e-8 rad)."""
+    phi = np.asarray(phi, dtype=float).reshape(-1, 3)
+    th2 = np.einsum('ij,ij->i', phi, phi)
+    th = np.sqrt(th2)
+    small = th < 1e-8
+    safe = np.where(small, 1.0, th)
+    a = np.where(small, 1.0, np.sin(safe) / safe)
+    b = np.where(small, 0.5, (1.0 - np.cos(safe)) / (safe * safe))
+    K = np.zeros((len(phi), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = phi[:, 2], -phi[:, 1], phi[:, 0]
+    return np.eye(3) + a[:, None, None] * K + b[:, None, None] * (K @ K)
+
+
 def rpy_to_rot(nu: Array) -> Array:
     """R = Rz(psi) Ry(theta) Rx(phi) for roll-pitch-yaw nu = (phi, theta, psi) [rad]."""
     phi, theta, psi = (float(a) for a in nu)

@@ -14,7 +14,9 @@ a node publishes ``codec.encode(msg)`` with ``Publisher.publish(bytes)`` (rclpy 
   formats, so it follows the message definitions without a hand-written layout.
 - :func:`fast_class(MsgClass)` -> a ``__slots__`` class with the same field names, defaults
   and keyword constructor as the generated one (nested fields are fast classes too), and
-  ``to_msg()`` to get the rclpy message. ``encode`` accepts either kind (duck typing).
+  ``to_msg()`` to get the rclpy message. ``encode`` accepts either kind (duck typing); a
+  sequence of a message made only of doubles (e.g. ``BodyState[]``, 19 doubles each) may
+  also be given as an (n, 19) float array, in field order (no per-element objects at all).
 - ``decode`` also records whether every floating-point value was finite (``obj.finite()``),
   so nodes can reject NaN/inf without a second pass.
 
@@ -282,9 +284,26 @@ class _Gen:
                 '    _s = _e.encode()', '    b += _U32.pack(len(_s) + 1)', '    b += _s',
                 "    b += b'\\x00'"]
         else:
-            sub = self.encoder(_ros_class(base))
-            out += ['for _e in _v:', f'    {sub}(_e, b)']
+            cls = _ros_class(base)
+            sub = self.encoder(cls)
+            k = self.flat_doubles(cls)
+            if k:  # e.g. BodyState (19 doubles): an (n, k) float array is accepted too
+                out += ['if isinstance(_v, _np.ndarray):',
+                        f'    if _v.ndim != 2 or _v.shape[1] != {k}: raise ValueError('
+                        f'"{".".join(path_t)}: array must be (n, {k}), got %s" % (_v.shape,))',
+                        '    if len(_v):'] + ['        ' + x for x in self.align(8)] + [
+                        "        b += _np.ascontiguousarray(_v, '<f8').tobytes()", 'else:',
+                        '    for _e in _v:', f'        {sub}(_e, b)']
+            else:
+                out += ['for _e in _v:', f'    {sub}(_e, b)']
         return out
+
+    def flat_doubles(self, ros_class: type) -> int:
+        """Number of doubles if the message is nothing but doubles (nested included), else 0."""
+        ops = self.type_ops(ros_class)
+        if all(op[0] == 'prim' and op[2] == 'd' for op in ops):
+            return len(ops)
+        return 0
 
     # -- decode ---------------------------------------------------------------------------------
     def decoder(self, ros_class: type) -> str:

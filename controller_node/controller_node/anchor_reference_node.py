@@ -32,6 +32,8 @@ from cable_transport_msgs.msg import SystemState, TensionVector
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
+from cable_transport_ros.fastio import fast_publisher, fast_subscription
+
 from . import conversions as cv
 from .common import (subscription_qos, QOS_CONTROL, QOS_LATCHED, TOPIC_ANCHOR_ARRAY,
                      TOPIC_INTERNAL_MOTION, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TENSIONS,
@@ -80,15 +82,18 @@ class AnchorReferenceNode(Node):
         self.health.counters.extra['reference_stale_ticks'] = 0
         self._join = TickJoin(('state', 'tensions'), self._on_tick)
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
-        self._pubs = [self.create_publisher(AnchorReference, topic_anchor_reference(i), QOS_CONTROL)
+        self._pubs = [fast_publisher(self, AnchorReference, topic_anchor_reference(i), QOS_CONTROL)
                       for i in range(self.team.m)]
-        self._pub_array = (self.create_publisher(AnchorReferenceArray, TOPIC_ANCHOR_ARRAY, QOS_CONTROL)
+        self._pub_array = (fast_publisher(self, AnchorReferenceArray, TOPIC_ANCHOR_ARRAY, QOS_CONTROL)
                            if p['publish_array'] else None)
         sub_qos = subscription_qos(self)
-        self.create_subscription(TensionVector, TOPIC_TENSIONS, self._on_tensions, sub_qos)
-        self.create_subscription(PayloadReferenceMsg, TOPIC_REFERENCE, self._on_reference, sub_qos)
+        fast_subscription(self, TensionVector, TOPIC_TENSIONS, self._on_tensions, sub_qos,
+                          self.health.reject_undecodable)
+        fast_subscription(self, PayloadReferenceMsg, TOPIC_REFERENCE, self._on_reference, sub_qos,
+                          self.health.reject_undecodable)
         self.create_subscription(InternalMotion, TOPIC_INTERNAL_MOTION, self._on_internal_motion, QOS_LATCHED)
-        self.create_subscription(SystemState, TOPIC_STATE, self._on_state, sub_qos)
+        fast_subscription(self, SystemState, TOPIC_STATE, self._on_state, sub_qos,
+                          self.health.reject_undecodable)
 
     # -- parameters / mode ----------------------------------------------------------------------
     def _apply(self, changed: dict[str, Any]) -> None:
@@ -178,7 +183,7 @@ class AnchorReferenceNode(Node):
         for pub, out in zip(self._pubs, outs):
             pub.publish(out)
         if self._pub_array is not None:
-            self._pub_array.publish(AnchorReferenceArray(header=cv.copy_header(msg.header), tick=tick,
+            self._pub_array.publish(cv.AnchorReferenceArray(header=cv.copy_header(msg.header), tick=tick,
                                                          anchors=outs))
         self.health.counters.published += 1
 

@@ -376,6 +376,10 @@ class NodeHealth:
             self.node.get_logger().warning(
                 f'rejected {kind} {what} ({getattr(self.counters, attr)} so far)')
 
+    def reject_undecodable(self, why: str) -> None:
+        """on_error of fast_subscription: bytes that do not decode count as invalid."""
+        self.reject('invalid', why)
+
     def log_throttled(self, key: str, text: str) -> None:
         now = time.monotonic()
         if now - self._last_log.get(key, -math.inf) >= self._throttle_s:

@@ -6,7 +6,8 @@ matrices; ROS messages use ``(x, y, z, w)``. The quaternion reordering happens o
 angular velocity in the WORLD frame for every body; the core's :class:`UavState` wants the
 UAV's BODY-frame rate ``omega_B = R_WB^T omega_W`` (paper 1, eq. (21)): converted here.
 
-Every function is pure (no rclpy import: messages are plain Python objects).
+Every function is pure (no rclpy import: messages are plain Python objects; decoded ones are
+fast objects from cable_transport_ros.cdr, built ones too).
 """
 from __future__ import annotations
 
@@ -17,16 +18,35 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Optional, Sequence
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from cable_transport.control.task_space import PayloadReference, PayloadStateEstimate, TaskSpaceOutput
 from cable_transport.control.uav import AnchorSetpoint, ThrustAttitude, UavState
 from cable_transport.geometry import quat_to_rot, rot_to_quat, so3_exp
 from cable_transport.kinematics import cable_geometry
 from cable_transport.model import Team
-from cable_transport_msgs.msg import (AnchorReference, BodyState, PayloadReference as PayloadReferenceMsg,
-                                      SystemState, TaskSpaceCommand, TensionVector, UavCommand)
-from geometry_msgs.msg import Point, Quaternion, Vector3, Wrench
-from std_msgs.msg import Header
+import builtin_interfaces.msg as _builtin
+import cable_transport_msgs.msg as _ct
+import geometry_msgs.msg as _geo
+import std_msgs.msg as _std
+from cable_transport_msgs.msg import SystemState
+from cable_transport_ros.cdr import FastMessage, fast_class
+
+# Messages are built as light objects of the same fields (cable_transport_ros.cdr.fast_class):
+# about ten times cheaper than the generated classes; the nodes publish them through
+# cable_transport_ros.fastio.FastPublisher (standard types on the wire). ``.to_msg()`` gives
+# the generated message. Constants stay on the generated classes (e.g. _ct.UavCommand.ATTITUDE).
+Time = fast_class(_builtin.Time)
+Header = fast_class(_std.Header)
+Point = fast_class(_geo.Point)
+Quaternion = fast_class(_geo.Quaternion)
+Vector3 = fast_class(_geo.Vector3)
+Wrench = fast_class(_geo.Wrench)
+AnchorReference = fast_class(_ct.AnchorReference)
+AnchorReferenceArray = fast_class(_ct.AnchorReferenceArray)
+BodyState = fast_class(_ct.BodyState)
+PayloadReferenceMsg = fast_class(_ct.PayloadReference)
+TaskSpaceCommand = fast_class(_ct.TaskSpaceCommand)
+TensionVector = fast_class(_ct.TensionVector)
+UavCommand = fast_class(_ct.UavCommand)
 
 Array = np.ndarray
 WORLD_FRAME = 'world'
@@ -101,7 +121,7 @@ def _body_sum(b: BodyState) -> float:
             + al.x + al.y + al.z + aa.x + aa.y + aa.z)
 
 
-_SUMS: dict[type, Callable[[Any], float]] = {BodyState: _body_sum}
+_SUMS: dict[type, Callable[[Any], float]] = {BodyState: _body_sum, _ct.BodyState: _body_sum}
 _FLOAT_TYPES = ('double', 'float')
 
 
@@ -147,6 +167,8 @@ def is_finite_msg(msg: Any) -> bool:
     """True when every floating-point value in ``msg`` (nested messages, fixed arrays,
     sequences) is finite. Integers, booleans and strings are not checked. (Sums are used on
     the hot path, so values so large that their sum overflows count as non-finite too.)"""
+    if isinstance(msg, FastMessage) and msg.finite() is not None:
+        return msg.finite()  # decoded: the codec checked every float
     if isinstance(msg, float):
         return math.isfinite(msg)
     if isinstance(msg, np.ndarray):
@@ -395,7 +417,7 @@ def anchor_setpoint_to_msg(uav_id: int, sp: AnchorSetpoint, status: int, header:
 # ---------------------------------------------------------------------------------------------
 def uav_command_attitude_msg(uav_id: int, cmd: ThrustAttitude, header: Header, tick: int) -> UavCommand:
     """ATTITUDE mode: thrust [N] + R_d (quaternion) + omega_d [rad/s, body]."""
-    return UavCommand(header=header, tick=int(tick), uav_id=int(uav_id), mode=UavCommand.ATTITUDE,
+    return UavCommand(header=header, tick=int(tick), uav_id=int(uav_id), mode=_ct.UavCommand.ATTITUDE,
                       thrust=float(cmd.thrust), attitude=quat_msg_from_rot(cmd.R_d),
                       angular_velocity=vector3_msg(cmd.omega_d_B), torque=vector3_msg((0.0, 0.0, 0.0)))
 
@@ -404,7 +426,7 @@ def uav_command_torque_msg(uav_id: int, cmd: ThrustAttitude, torque_B: Sequence[
                            tick: int) -> UavCommand:
     """TORQUE mode: thrust [N] + body torque [N m]; R_d/omega_d are filled for the record."""
     msg = uav_command_attitude_msg(uav_id, cmd, header, tick)
-    msg.mode = UavCommand.TORQUE
+    msg.mode = _ct.UavCommand.TORQUE
     msg.torque = vector3_msg(torque_B)
     return msg
 

@@ -25,6 +25,9 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 
+from cable_transport_ros.fastio import fast_publisher, fast_subscription
+from cable_transport_ros.cdr import fast_class
+
 from . import conversions as cv
 from .common import (subscription_qos, QOS_CONTROL, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TASK_SPACE,
                      NodeHealth, ParamSpec, ReferenceTracker, WallWatchdog, declare_params,
@@ -60,12 +63,14 @@ class TaskSpaceControllerNode(Node):
         self.health.counters.extra['reference_stale_ticks'] = 0
         self.health.checks.append(self._check_state_timeout)
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
-        self._pub = self.create_publisher(TaskSpaceCommand, TOPIC_TASK_SPACE, QOS_CONTROL)
-        self._pub_w = (self.create_publisher(WrenchStamped, '~/wrench', QOS_CONTROL)
+        self._pub = fast_publisher(self, TaskSpaceCommand, TOPIC_TASK_SPACE, QOS_CONTROL)
+        self._pub_w = (fast_publisher(self, WrenchStamped, '~/wrench', QOS_CONTROL)
                        if p['publish_wrench_stamped'] else None)
         sub_qos = subscription_qos(self)
-        self.create_subscription(PayloadReferenceMsg, TOPIC_REFERENCE, self._on_reference, sub_qos)
-        self.create_subscription(SystemState, TOPIC_STATE, self._on_state, sub_qos)
+        fast_subscription(self, PayloadReferenceMsg, TOPIC_REFERENCE, self._on_reference, sub_qos,
+                          self.health.reject_undecodable)
+        fast_subscription(self, SystemState, TOPIC_STATE, self._on_state, sub_qos,
+                          self.health.reject_undecodable)
 
     # -- parameters -----------------------------------------------------------------------------
     def _apply(self, changed: dict[str, Any]) -> None:
@@ -115,7 +120,7 @@ class TaskSpaceControllerNode(Node):
         self._pub.publish(cmd)
         self.health.counters.published += 1
         if self._pub_w is not None:
-            self._pub_w.publish(WrenchStamped(header=header, wrench=cmd.wrench))
+            self._pub_w.publish(fast_class(WrenchStamped)(header=header, wrench=cmd.wrench))
 
     # -- health ---------------------------------------------------------------------------------
     def _check_state_timeout(self) -> None:

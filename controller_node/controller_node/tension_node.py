@@ -24,6 +24,8 @@ from cable_transport_msgs.msg import TaskSpaceCommand, TensionVector
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
+from cable_transport_ros.fastio import fast_publisher, fast_subscription
+
 from . import conversions as cv
 from .common import (subscription_qos, QOS_CONTROL, TOPIC_TASK_SPACE, TOPIC_TENSIONS, NodeHealth,
                      ParamSpec, WallWatchdog, declare_params, diagnostics_spec, load_team_param,
@@ -60,9 +62,10 @@ class TensionDistributorNode(Node):
         self.health.checks.append(self._check_state_timeout)
         self._last_tick: Optional[int] = None
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
-        self._pub = self.create_publisher(TensionVector, TOPIC_TENSIONS, QOS_CONTROL)
+        self._pub = fast_publisher(self, TensionVector, TOPIC_TENSIONS, QOS_CONTROL)
         sub_qos = subscription_qos(self)
-        self.create_subscription(TaskSpaceCommand, TOPIC_TASK_SPACE, self._on_wrench, sub_qos)
+        fast_subscription(self, TaskSpaceCommand, TOPIC_TASK_SPACE, self._on_wrench, sub_qos,
+                          self.health.reject_undecodable)
         self._m = m
 
     # -- parameters -----------------------------------------------------------------------------

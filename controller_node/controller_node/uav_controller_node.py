@@ -31,6 +31,8 @@ from cable_transport_msgs.msg import AnchorReference, SystemState, UavCommand
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
+from cable_transport_ros.fastio import fast_publisher, fast_subscription
+
 from . import conversions as cv
 from .common import (subscription_qos, QOS_CONTROL, TOPIC_STATE, NodeHealth, ParamSpec, TickJoin,
                      WallWatchdog, declare_params, diagnostics_spec, load_team_param,
@@ -77,12 +79,13 @@ class UavControllerNode(Node):
         self.health.checks.append(lambda: self._state_wd.check() and self._count_timeout())
         self._join = TickJoin(('state', 'setpoint'), self._on_tick)
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
-        self._pub = self.create_publisher(UavCommand, topic_uav_command(self.uav_id), QOS_CONTROL)
+        self._pub = fast_publisher(self, UavCommand, topic_uav_command(self.uav_id), QOS_CONTROL)
         sub_qos = subscription_qos(self)
-        self.create_subscription(AnchorReference, topic_anchor_reference(self.uav_id), self._on_setpoint,
-                                 sub_qos)
+        fast_subscription(self, AnchorReference, topic_anchor_reference(self.uav_id), self._on_setpoint,
+                          sub_qos, self.health.reject_undecodable)
         if not self._from_setpoint:
-            self.create_subscription(SystemState, TOPIC_STATE, self._on_state, sub_qos)
+            fast_subscription(self, SystemState, TOPIC_STATE, self._on_state, sub_qos,
+                              self.health.reject_undecodable)
 
     def _apply(self, changed: dict[str, Any]) -> None:
         self._mode = changed.get('vehicle_mode', self._mode)

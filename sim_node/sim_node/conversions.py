@@ -17,10 +17,28 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+import builtin_interfaces.msg as _builtin
+import cable_transport_msgs.msg as _ct
+import geometry_msgs.msg as _geo
 from builtin_interfaces.msg import Time
-from cable_transport.geometry import quat_to_rot, rot_to_quat
-from cable_transport_msgs.msg import BodyState, GroundCommand, SystemState, UavCommand, UavCommandArray
-from geometry_msgs.msg import Point, Quaternion, Vector3
+from cable_transport.geometry import quat_to_rot, rot_to_quat, rots_to_quats
+from cable_transport_msgs.msg import GroundCommand, UavCommand
+import std_msgs.msg as _std
+from cable_transport_ros.cdr import codec_for, fast_class
+
+# The per-tick messages are built as light objects of the same fields (cable_transport_ros.cdr):
+# about ten times cheaper than the generated classes; sim_node publishes them through
+# cable_transport_ros.fastio.FastPublisher (standard types on the wire; ``.to_msg()`` converts).
+BodyState = fast_class(_ct.BodyState)
+SystemState = fast_class(_ct.SystemState)
+UavCommandArray = fast_class(_ct.UavCommandArray)
+FastUavCommand = fast_class(_ct.UavCommand)
+Point = fast_class(_geo.Point)
+Quaternion = fast_class(_geo.Quaternion)
+Vector3 = fast_class(_geo.Vector3)
+FastTime = fast_class(_builtin.Time)
+Header = fast_class(_std.Header)
+STATE_CODEC = codec_for(_ct.SystemState)
 
 Array = NDArray[np.float64]
 
@@ -34,8 +52,9 @@ REJECT_UNKNOWN_ID = 'unknown_id'
 REJECT_UNKNOWN_MODE = 'unknown_mode'
 REJECT_BAD_QUATERNION = 'bad_quaternion'
 REJECT_TOPIC_MISMATCH = 'topic_mismatch'
+REJECT_MALFORMED = 'malformed'  # bytes that do not decode as a UavCommand
 REJECT_REASONS = (REJECT_NONFINITE, REJECT_UNKNOWN_ID, REJECT_UNKNOWN_MODE, REJECT_BAD_QUATERNION,
-                  REJECT_TOPIC_MISMATCH)
+                  REJECT_TOPIC_MISMATCH, REJECT_MALFORMED)
 
 
 # ------------------------------------------------------------------------------- quaternions
@@ -75,6 +94,12 @@ def stamp_from_seconds(t: float) -> Time:
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
+def fast_stamp_from_seconds(t: float) -> Any:
+    """The same stamp as :func:`stamp_from_seconds`, as a light object (hot-path messages)."""
+    st = stamp_from_seconds(t)
+    return FastTime(sec=st.sec, nanosec=st.nanosec)
+
+
 def seconds_from_stamp(stamp: Time) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
@@ -95,38 +120,72 @@ def body_state(p_W: Array, R_WB: Array, v_W: Array, omega_W: Array,
     return msg
 
 
-def ground_body_states(team: Any, state: Any) -> list[BodyState]:
-    """End-effector states of the ground robots rigidly grasping the load (paper 2, eq. (1)):
-    p_g = p + R_WL g_L, v_g = v + omega x (R_WL g_L), orientation R_WL."""
-    out = []
-    for robot in team.ground:
-        r_W = state.R_WL @ robot.grasp_L
-        out.append(body_state(state.p_W + r_W, state.R_WL,
-                              state.v_W + np.cross(state.omega_W, r_W), state.omega_W))
-    return out
+def body_rows(p_W: Array, R_WB: Array, v_W: Array, omega_W: Array) -> Array:
+    """BodyState rows (n, 19) in message field order (position, orientation x y z w, twist
+    linear, angular [WORLD], accel = 0) of n bodies: p_W (n, 3), R_WB (n, 3, 3), v_W, omega_W
+    (n, 3). One vectorised pass; the codec writes the rows without per-body objects."""
+    n = len(p_W)
+    rows = np.zeros((n, 19))
+    q = rots_to_quats(R_WB)
+    rows[:, 0:3] = p_W
+    rows[:, 3:6] = q[:, 1:4]
+    rows[:, 6] = q[:, 0]
+    rows[:, 7:10] = v_W
+    rows[:, 10:13] = omega_W
+    return rows
+
+
+def ground_body_rows(team: Any, state: Any) -> Array:
+    """End-effector states (n_ground, 19) of the ground robots rigidly grasping the load
+    (paper 2, eq. (1)): p_g = p + R_WL g_L, v_g = v + omega x (R_WL g_L), orientation R_WL."""
+    if not team.ground:
+        return np.zeros((0, 19))
+    g_L = np.array([robot.grasp_L for robot in team.ground], dtype=float)
+    r_W = g_L @ np.asarray(state.R_WL).T
+    n = len(g_L)
+    return body_rows(state.p_W + r_W, np.repeat(np.asarray(state.R_WL)[None], n, axis=0),
+                     state.v_W + np.cross(state.omega_W, r_W), np.tile(state.omega_W, (n, 1)))
+
+
+def _body_from_row(row: Array) -> BodyState:
+    b = BodyState()
+    (b.pose.position.x, b.pose.position.y, b.pose.position.z, b.pose.orientation.x,
+     b.pose.orientation.y, b.pose.orientation.z, b.pose.orientation.w, b.twist.linear.x,
+     b.twist.linear.y, b.twist.linear.z, b.twist.angular.x, b.twist.angular.y,
+     b.twist.angular.z) = row[:13].tolist()
+    return b
+
+
+def system_state_bytes(team: Any, state: Any, tension: Array, taut: Sequence[bool],
+                       residual: Array, tick: int, source: int, frame_id: str = 'world') -> bytes:
+    """Core SimState (+ cable tension [N] (m,), taut (m,), residual [m] (m,)) -> the CDR bytes
+    of a SystemState (the hot path of sim_node: no per-body message objects).
+
+    ``header.stamp`` = ``state.t`` (sim time). UAV ``omega_B`` is rotated to the world frame.
+    Tensions are clipped at 0 (a cable cannot push).
+    """
+    R_WB = np.asarray(state.R_WB, dtype=float).reshape(-1, 3, 3)
+    omega_W = np.einsum('nij,nj->ni', R_WB, np.asarray(state.omega_B, dtype=float).reshape(-1, 3))
+    # payload and UAVs in one pass: row 0 is the payload
+    rows = body_rows(np.vstack([state.p_W, np.reshape(state.a_W, (-1, 3))]),
+                     np.concatenate([np.asarray(state.R_WL, dtype=float)[None], R_WB]),
+                     np.vstack([state.v_W, np.reshape(state.v_uav_W, (-1, 3))]),
+                     np.vstack([state.omega_W, omega_W]))
+    msg = SystemState(
+        header=Header(stamp=fast_stamp_from_seconds(float(state.t)), frame_id=frame_id),
+        tick=int(tick), source=int(source), payload=_body_from_row(rows[0]), uavs=rows[1:],
+        ground=ground_body_rows(team, state),
+        cable_tension=np.maximum(np.asarray(tension, dtype=float), 0.0),
+        cable_taut=[bool(x) for x in taut], cable_residual=np.asarray(residual, dtype=float))
+    return STATE_CODEC.encode(msg)
 
 
 def system_state_msg(team: Any, state: Any, tension: Array, taut: Sequence[bool],
                      residual: Array, tick: int, source: int,
                      frame_id: str = 'world') -> SystemState:
-    """Core SimState (+ cable tension [N] (m,), taut (m,), residual [m] (m,)) -> SystemState.
-
-    ``header.stamp`` = ``state.t`` (sim time). UAV ``omega_B`` is rotated to the world frame.
-    """
-    msg = SystemState()
-    msg.header.stamp = stamp_from_seconds(float(state.t))
-    msg.header.frame_id = frame_id
-    msg.tick = int(tick)
-    msg.source = int(source)
-    msg.payload = body_state(state.p_W, state.R_WL, state.v_W, state.omega_W)
-    msg.uavs = [body_state(state.a_W[i], state.R_WB[i], state.v_uav_W[i],
-                           state.R_WB[i] @ state.omega_B[i])
-                for i in range(len(state.a_W))]
-    msg.ground = ground_body_states(team, state)
-    msg.cable_tension = [max(0.0, float(x)) for x in tension]
-    msg.cable_taut = [bool(x) for x in taut]
-    msg.cable_residual = [float(x) for x in residual]
-    return msg
+    """:func:`system_state_bytes` decoded: the message sim_node publishes, as an object."""
+    return STATE_CODEC.decode(system_state_bytes(team, state, tension, taut, residual, tick,
+                                                 source, frame_id))
 
 
 def system_state_arrays(msg: SystemState) -> dict[str, Array]:
@@ -186,16 +245,26 @@ def command_is_valid(cmd: UavCommand, m: int, topic_id: int | None = None) -> tu
 def row_from_command(cmd: UavCommand) -> UavRow:
     """Validated UavCommand -> UavRow (attitude quaternion normalised; a TORQUE command's
     attitude is ignored and may be zero)."""
-    q = quat_from_msg(cmd.attitude)
-    R_d = quat_to_rot(q) if np.dot(q, q) > 1e-12 else np.eye(3)
+    q = cmd.attitude
+    n2 = q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z
+    R_d = _rot_of_quat(q.w, q.x, q.y, q.z, n2) if n2 > 1e-12 else np.eye(3)
+    w, t = cmd.angular_velocity, cmd.torque
     return UavRow(mode=int(cmd.mode), thrust=float(cmd.thrust), R_d=R_d,
-                  omega_d_B=vec_from_msg(cmd.angular_velocity), torque_B=vec_from_msg(cmd.torque))
+                  omega_d_B=np.array((w.x, w.y, w.z)), torque_B=np.array((t.x, t.y, t.z)))
+
+
+def _rot_of_quat(w: float, x: float, y: float, z: float, n2: float) -> Array:
+    """geometry.quat_to_rot on Python floats (one numpy call: the per-command hot path)."""
+    s = 2.0 / n2
+    return np.array([[1.0 - s * (y * y + z * z), s * (x * y - z * w), s * (x * z + y * w)],
+                     [s * (x * y + z * w), 1.0 - s * (x * x + z * z), s * (y * z - x * w)],
+                     [s * (x * z - y * w), s * (y * z + x * w), 1.0 - s * (x * x + y * y)]])
 
 
 def command_from_row(row: UavRow, uav_id: int, tick: int, t: float) -> UavCommand:
     """UavRow -> UavCommand (for tests and scripted drivers)."""
-    cmd = UavCommand()
-    cmd.header.stamp = stamp_from_seconds(t)
+    cmd = FastUavCommand()
+    cmd.header.stamp = fast_stamp_from_seconds(t)
     cmd.header.frame_id = 'world'
     cmd.tick = int(tick)
     cmd.uav_id = int(uav_id)
@@ -214,7 +283,7 @@ def applied_commands_msg(rows: Sequence[UavRow], last: Sequence[UavCommand | Non
     message while it is not stale, else its applied row (hover before the first command, the
     safe default once stale) written as a command; ``fresh`` = the message is for ``tick``."""
     out = UavCommandArray()
-    out.header.stamp = stamp_from_seconds(t)
+    out.header.stamp = fast_stamp_from_seconds(t)
     out.header.frame_id = 'world'
     out.tick = int(tick)
     out.commands = [last[i] if last[i] is not None and i not in stale

@@ -13,11 +13,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Point
+from cable_transport.geometry import rot_to_quat
+from geometry_msgs.msg import Point, Quaternion
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .conversions import rot_to_msg
+
+
+def rot_to_msg(R: NDArray[np.float64]) -> Quaternion:
+    """Rotation matrix (3, 3) -> geometry_msgs/Quaternion (x, y, z, w) of the generated class
+    (markers are built as generated messages; the per-tick messages as fast objects)."""
+    w, x, y, z = rot_to_quat(np.asarray(R, dtype=float))
+    return Quaternion(x=float(x), y=float(y), z=float(z), w=float(w))
 
 Array = NDArray[np.float64]
 

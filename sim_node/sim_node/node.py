@@ -14,7 +14,9 @@ from functools import partial
 
 import numpy as np
 import rclpy
+from cable_transport_ros.cdr import fast_class
 from cable_transport_ros.executor import LeanExecutor
+from cable_transport_ros.fastio import fast_publisher, fast_subscription
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -62,20 +64,20 @@ class SimNode(Node):
         self.slack_events = self.taut_events = 0
         self.finished = Future()  # done when duration_s is reached
         self.rtf = RtfMeter()
-        self.pub_clock = self.create_publisher(ClockMsg, '/clock', QOS_CLOCK)
-        self.pub_true = self.create_publisher(SystemState, '/sim/state_true', QOS_STATE)
-        self.pub_meas = self.create_publisher(SystemState, '/sim/state', QOS_STATE)
+        self.pub_clock = fast_publisher(self, ClockMsg, '/clock', QOS_CLOCK)
+        self.pub_true = fast_publisher(self, SystemState, '/sim/state_true', QOS_STATE)
+        self.pub_meas = fast_publisher(self, SystemState, '/sim/state', QOS_STATE)
         self.pub_markers = self.create_publisher(MarkerArray, '/sim/markers', QOS_MARKERS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/sim/diagnostics', QOS_DIAGNOSTICS)
-        self.pub_applied = self.create_publisher(UavCommandArray, '/sim/applied_commands', QOS_STATE)
+        self.pub_applied = fast_publisher(self, UavCommandArray, '/sim/applied_commands', QOS_STATE)
         self.last_cmd: list[UavCommand | None] = [None] * m  # last valid message per UAV
         self._t_state_pub = time.monotonic()  # [s, wall] /sim/state of the open tick went out
         self._t_clock = -float('inf')  # [s, sim] last /clock published
         cmd_qos = QoSProfile(depth=int(self._param('queue_depth')), history=QOS_COMMAND.history,
                              reliability=QOS_COMMAND.reliability, durability=QOS_COMMAND.durability)
         for i in range(m):
-            self.create_subscription(UavCommand, f'/uav{i}/command',
-                                     partial(self._on_command, i), cmd_qos)
+            fast_subscription(self, UavCommand, f'/uav{i}/command', partial(self._on_command, i),
+                              cmd_qos, self._on_undecodable)
         for j in range(G):
             self.create_subscription(GroundCommand, f'/ground{j}/command', self._on_ground,
                                      cmd_qos)
@@ -139,6 +141,10 @@ class SimNode(Node):
         if self.c.mode == 'lockstep' and self.gate.arrive(msg.uav_id, msg.tick):
             self._advance(latency_s=time.monotonic() - self._t_state_pub)
 
+    def _on_undecodable(self, why: str) -> None:
+        self.rejected[conv.REJECT_MALFORMED] += 1
+        self.get_logger().warn(f'rejected undecodable UavCommand: {why}', throttle_duration_sec=1.0)
+
     def _on_ground(self, msg: GroundCommand) -> None:
         w, reason = conv.ground_wrench_from_command(msg, len(self.team.ground))
         if w is None:
@@ -169,12 +175,12 @@ class SimNode(Node):
         s, k = self.state, self.tick
         stamp = conv.stamp_from_seconds(s.t)
         if s.t >= self._t_clock + self._param('clock_period_s') - 1e-9:
-            self.pub_clock.publish(ClockMsg(clock=stamp))
+            self.pub_clock.publish(fast_class(ClockMsg)(clock=conv.fast_stamp_from_seconds(s.t)))
             self._t_clock = s.t
         args = (self.tension, self.taut, self.residual, k)
-        self.pub_true.publish(conv.system_state_msg(self.team, s, *args, SystemState.TRUE))
+        self.pub_true.publish(conv.system_state_bytes(self.team, s, *args, SystemState.TRUE))
         noisy = measure(s, self.c.sim, self.rng)
-        self.pub_meas.publish(conv.system_state_msg(self.team, noisy, *args, SystemState.MEASURED))
+        self.pub_meas.publish(conv.system_state_bytes(self.team, noisy, *args, SystemState.MEASURED))
         t_sent = time.monotonic()  # the loop starts here: markers/diagnostics below count in it
         ticks_per_s = max(1, round(1.0 / self.c.control_period_s))
         marker_hz = self._param('marker_rate_hz')

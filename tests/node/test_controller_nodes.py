@@ -21,7 +21,8 @@ from cable_transport_msgs.msg import (AnchorReference, InternalMotion, PayloadRe
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from std_msgs.msg import Header  # noqa: E402
+from cable_transport_ros.cdr import fast_class  # noqa: E402
+from cable_transport_ros.fastio import fast_publisher  # noqa: E402
 
 from controller_node import conversions as cv  # noqa: E402
 from controller_node.anchor_reference_node import AnchorReferenceNode  # noqa: E402
@@ -60,11 +61,11 @@ def _hover_attitude(i: int) -> np.ndarray:
 
 
 def header(t: float) -> Header:
-    return Header(frame_id='world', stamp=cv.s_to_stamp(t))
+    return cv.Header(frame_id='world', stamp=cv.s_to_stamp(t))
 
 
 def hover_state(tick: int, t: float) -> SystemState:
-    msg = SystemState(header=header(t), tick=tick, source=SystemState.MEASURED)
+    msg = fast_class(SystemState)(header=header(t), tick=tick, source=SystemState.MEASURED)
     msg.payload = cv.body_to_msg(TEAM.initial.p_W, TEAM.initial.R_WL)
     msg.uavs = [cv.body_to_msg(a, _hover_attitude(i)) for i, a in enumerate(TEAM.initial_anchors_W())]
     msg.cable_tension = [float(x) for x in T_STATIC]
@@ -100,7 +101,7 @@ class Harness:
 
     def pub(self, topic: str, cls: type, qos=QOS_CONTROL) -> Any:
         if topic not in self._pubs:
-            self._pubs[topic] = self.node.create_publisher(cls, topic, qos)
+            self._pubs[topic] = fast_publisher(self.node, cls, topic, qos)  # fast or rclpy msgs
         return self._pubs[topic]
 
     def until(self, pred: Callable[[], bool], timeout: float = 10.0) -> bool:
@@ -187,7 +188,7 @@ def test_tension_distributor_static_solution_and_infeasible(h: Harness):
     assert h.node.count_subscribers('/sim/state') == 0  # the geometry comes with the wrench
 
     def wrench_cmd(tick: int, w: np.ndarray) -> TaskSpaceCommand:
-        return TaskSpaceCommand(header=header(0.01 * tick), tick=tick, wrench=cv.wrench_msg(w),
+        return cv.TaskSpaceCommand(header=header(0.01 * tick), tick=tick, wrench=cv.wrench_msg(w),
                                 payload_orientation=cv.quat_msg_from_rot(TEAM.initial.R_WL),
                                 cable_direction=cv.float_list(TEAM.initial.n_W.reshape(-1)))
 
@@ -252,9 +253,9 @@ def test_anchor_reference_at_current_anchors(h: Harness):
     assert np.linalg.norm(cv.vec(boxes[0][2].velocity)) > 0.0
     # the latched /internal_motion topic overrides; an unknown mode is rejected
     pim = h.pub('/internal_motion', InternalMotion, QOS_LATCHED)
-    pim.publish(InternalMotion(header=header(0.1), mode=7, alpha=0.0))
+    pim.publish(fast_class(InternalMotion)(header=header(0.1), mode=7, alpha=0.0))
     assert h.until(lambda: node.health.counters.rejected_invalid == 1)
-    pim.publish(InternalMotion(header=header(0.1), mode=InternalMotion.FIXED_WORLD, alpha=0.0))
+    pim.publish(fast_class(InternalMotion)(header=header(0.1), mode=InternalMotion.FIXED_WORLD, alpha=0.0))
     assert h.until(lambda: node.mode == InternalMotion.FIXED_WORLD)
 
 

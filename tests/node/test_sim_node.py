@@ -64,14 +64,14 @@ class Driver(Node):
         self.measured.append(msg)
         k, t = msg.tick, conv.seconds_from_stamp(msg.header.stamp)
         if k == self.bad_at_tick:
-            nan_cmd = conv.command_from_row(HOVER_ROWS[3], 3, k, t)
+            nan_cmd = conv.command_from_row(HOVER_ROWS[3], 3, k, t).to_msg()
             nan_cmd.thrust = math.nan
             self.pubs[3].publish(nan_cmd)
-            self.pubs[0].publish(conv.command_from_row(HOVER_ROWS[0], 99, k, t))
+            self.pubs[0].publish(conv.command_from_row(HOVER_ROWS[0], 99, k, t).to_msg())
         for i in range(M):
             if i in self.silent and k >= self.silent_from_tick:
                 continue
-            self.pubs[i].publish(conv.command_from_row(HOVER_ROWS[i], i, k, t))
+            self.pubs[i].publish(conv.command_from_row(HOVER_ROWS[i], i, k, t).to_msg())
 
 
 @pytest.fixture

@@ -138,3 +138,24 @@ def test_fast_class_constructor_matches_the_generated_one() -> None:
     assert b.uav_state.pose.orientation.w == 1.0  # defaults of the generated class
     with pytest.raises(TypeError):
         Fast(not_a_field=1)
+
+
+def test_flat_double_sequences_encode_from_arrays() -> None:
+    from cable_transport_msgs.msg import BodyState, SystemState
+
+    rng = np.random.default_rng(3)
+    rows = rng.normal(size=(4, 19))
+    Fast = fast_class(SystemState)
+    as_array = codec_for(SystemState).encode(Fast(uavs=rows, tick=7))
+    msg = deserialize_message(as_array, SystemState)
+    assert msg.tick == 7 and len(msg.uavs) == 4
+    for row, b in zip(rows, msg.uavs):
+        p, q, tl, ta, al, aa = (b.pose.position, b.pose.orientation, b.twist.linear,
+                                b.twist.angular, b.accel.linear, b.accel.angular)
+        assert list(row) == [p.x, p.y, p.z, q.x, q.y, q.z, q.w, tl.x, tl.y, tl.z, ta.x, ta.y, ta.z,
+                             al.x, al.y, al.z, aa.x, aa.y, aa.z]
+    assert codec_for(SystemState).encode(Fast(uavs=np.zeros((0, 19)))) == \
+        codec_for(SystemState).encode(Fast(uavs=[]))
+    with pytest.raises(ValueError, match='uavs'):
+        codec_for(SystemState).encode(Fast(uavs=np.zeros((2, 18))))
+    assert BodyState  # the element type the rows stand for

@@ -17,7 +17,6 @@ from cable_transport.geometry import quat_to_rot, rpy_to_rot, so3_exp  # noqa: E
 from cable_transport.model import default_team  # noqa: E402
 from cable_transport_msgs.msg import SystemState, UavCommand  # noqa: E402
 from geometry_msgs.msg import Quaternion  # noqa: E402
-from std_msgs.msg import Header  # noqa: E402
 
 from controller_node import conversions as cv  # noqa: E402
 
@@ -29,7 +28,7 @@ def _rand_rot(rng: np.random.Generator) -> np.ndarray:
 
 
 def _hover_state(team) -> SystemState:
-    msg = SystemState(tick=3, source=SystemState.MEASURED)
+    msg = cv.fast_class(SystemState)(tick=3, source=SystemState.MEASURED)
     msg.header.stamp = cv.s_to_stamp(1.25)
     msg.header.frame_id = 'world'
     msg.payload = cv.body_to_msg(team.initial.p_W, team.initial.R_WL)
@@ -88,7 +87,7 @@ def _rand_ref(rng: np.random.Generator) -> PayloadReference:
 
 def test_payload_reference_round_trip():
     ref = _rand_ref(RNG)
-    h = Header(frame_id='world', stamp=cv.s_to_stamp(2.0))
+    h = cv.Header(frame_id='world', stamp=cv.s_to_stamp(2.0))
     msg = cv.payload_reference_to_msg(ref, h, 17)
     assert msg.tick == 17
     back = cv.payload_reference_from_msg(msg)
@@ -128,7 +127,7 @@ def test_task_space_command_and_wrench():
     team = default_team()
     R = so3_exp(np.array([0.1, -0.2, 0.3]))
     n_W = team.initial.n_W @ R.T
-    msg = cv.task_space_command_msg(out, Header(), 4, R, n_W)
+    msg = cv.task_space_command_msg(out, cv.Header(), 4, R, n_W)
     assert np.allclose(cv.wrench_from_msg(msg.wrench), np.arange(6.0))
     assert np.allclose(msg.pose_error, out.pose_error) and np.allclose(msg.twist_error, out.twist_error)
     # the geometry travels with the wrench: the distributor rebuilds b_W = R b_L and n_W
@@ -143,7 +142,7 @@ def test_tension_vector_round_trip():
     tn = cv.Tensions(t=RNG.uniform(1, 9, m), baseline=RNG.uniform(-1, 9, m), t_min=team.bounds.t_min,
                      t_max=team.bounds.t_max, status=1, wrench_residual=0.25, solver='fast', solve_time_us=12.5,
                      n_W=team.initial.n_W)
-    msg = cv.tension_vector_msg(tn, Header(), 9)
+    msg = cv.tension_vector_msg(tn, cv.Header(), 9)
     back = cv.tensions_from_msg(msg)
     assert msg.tick == 9 and back.status == 1 and back.solver == 'fast'
     for f in ('t', 'baseline', 't_min', 't_max', 'n_W'):
@@ -154,7 +153,7 @@ def test_tension_vector_round_trip():
 def test_anchor_reference_round_trip():
     sp = AnchorSetpoint(a_W=RNG.normal(size=3), v_W=RNG.normal(size=3), acc_W=RNG.normal(size=3),
                         n_W=np.array([0.0, 0.6, 0.8]), tension=4.5, yaw=0.0)
-    msg = cv.anchor_setpoint_to_msg(5, sp, 0, Header(), 11)
+    msg = cv.anchor_setpoint_to_msg(5, sp, 0, cv.Header(), 11)
     assert msg.uav_id == 5 and msg.tick == 11 and msg.tension_status == 0
     back = cv.anchor_setpoint_from_msg(msg)
     for f in ('a_W', 'v_W', 'acc_W', 'n_W'):
@@ -165,11 +164,11 @@ def test_anchor_reference_round_trip():
 def test_uav_command_round_trip_both_modes():
     R = _rand_rot(RNG)
     ta = ThrustAttitude(thrust=15.0, R_d=R, omega_d_B=np.array([0.1, 0.2, 0.3]))
-    a = cv.uav_command_from_msg(cv.uav_command_attitude_msg(2, ta, Header(), 1))
+    a = cv.uav_command_from_msg(cv.uav_command_attitude_msg(2, ta, cv.Header(), 1))
     assert a.mode == UavCommand.ATTITUDE and a.uav_id == 2 and a.thrust == 15.0
     assert np.allclose(a.R_d, R, atol=1e-12) and np.allclose(a.omega_d_B, ta.omega_d_B)
-    assert np.allclose(quat_to_rot(cv.quat_msg_to_wxyz(cv.uav_command_attitude_msg(2, ta, Header(), 1).attitude)), R)
-    t = cv.uav_command_from_msg(cv.uav_command_torque_msg(2, ta, [0.01, -0.02, 0.03], Header(), 1))
+    assert np.allclose(quat_to_rot(cv.quat_msg_to_wxyz(cv.uav_command_attitude_msg(2, ta, cv.Header(), 1).attitude)), R)
+    t = cv.uav_command_from_msg(cv.uav_command_torque_msg(2, ta, [0.01, -0.02, 0.03], cv.Header(), 1))
     assert t.mode == UavCommand.TORQUE and np.allclose(t.torque_B, [0.01, -0.02, 0.03])
 
 
@@ -186,7 +185,7 @@ def test_is_finite_msg_detects_nan_and_inf_anywhere():
     bad = _hover_state(team)
     bad.payload.pose.orientation.w = float('-inf')
     assert not cv.is_finite_msg(bad)
-    cmd = cv.task_space_command_msg(TaskSpaceOutput(np.zeros(6), np.zeros(6), np.zeros(6)), Header(), 0,
+    cmd = cv.task_space_command_msg(TaskSpaceOutput(np.zeros(6), np.zeros(6), np.zeros(6)), cv.Header(), 0,
                                     np.eye(3), team.initial.n_W)
     assert cv.is_finite_msg(cmd)
     cmd.pose_error[3] = np.nan  # fixed-size float64[6] arrives as a numpy array

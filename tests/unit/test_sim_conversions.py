@@ -87,7 +87,10 @@ def test_ground_end_effectors_follow_the_rigid_grasp():
     team = Team(payload=base.payload, uavs=base.uavs, cable_lengths=base.cable_lengths,
                 bounds=base.bounds, gains=base.gains, initial=base.initial, ground=(robot,))
     s = _random_state(np.random.default_rng(3))
-    (g,) = conv.ground_body_states(team, s)
+    m = len(s.a_W)
+    msg = conv.system_state_msg(team, s, np.zeros(m), [True] * m, np.zeros(m), tick=1, source=0)
+    (g,) = msg.ground
+    assert np.allclose(conv.rot_from_msg(g.pose.orientation), s.R_WL, atol=1e-12)
     r = s.R_WL @ robot.grasp_L
     assert np.allclose(conv.vec_from_msg(g.pose.position), s.p_W + r)
     assert np.allclose(conv.vec_from_msg(g.twist.linear), s.v_W + np.cross(s.omega_W, r))

@@ -8,18 +8,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..geometry import so3_exp
+from ..geometry import so3_exp_rows
 from .state import SimConfig, SimState
 
 
 def _rot_noise(R: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
     if sigma == 0.0:
         return np.array(R)
-    Rs = np.asarray(R).reshape(-1, 3, 3)
-    out = np.empty_like(Rs)
-    for k in range(Rs.shape[0]):
-        out[k] = so3_exp(sigma * rng.standard_normal(3)) @ Rs[k]
-    return out.reshape(np.shape(R))
+    Rs = np.asarray(R, dtype=float).reshape(-1, 3, 3)
+    return (so3_exp_rows(sigma * rng.standard_normal((Rs.shape[0], 3))) @ Rs).reshape(np.shape(R))
 
 
 def measure(state: SimState, cfg: SimConfig, rng: np.random.Generator) -> SimState:
