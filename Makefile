@@ -45,8 +45,11 @@ COLCON_EXES := sim_node/sim_node \
 
 ABS_VENV := $(abspath $(VENV))
 # Environment of every ROS process started from here (tests add a per-session domain id).
-ROS_ENV := AMENT_PREFIX_PATH="$${AMENT_PREFIX_PATH:-$(ABS_VENV)}" \
-           ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_PYTHON_CHECK_FIELDS=1
+# Tests also turn on the generated messages' field type checks; demo and benchmarks run
+# without them (they roughly double the cost of building an rclpy message).
+RUN_ENV := AMENT_PREFIX_PATH="$${AMENT_PREFIX_PATH:-$(ABS_VENV)}" \
+           ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+ROS_ENV := $(RUN_ENV) ROS_PYTHON_CHECK_FIELDS=1
 
 .PHONY: all setup venv msgs install test pytest colcon colcon-check lint-docker demo bench clean
 
@@ -154,11 +157,11 @@ lint-docker: $(STAMPS)/requirements
 
 # ---------------------------------------------------------------------------- run
 demo: setup
-	$(ROS_ENV) $(VENV)/bin/ct_demo $(DEMO_ARGS)
+	$(RUN_ENV) $(VENV)/bin/ct_demo $(DEMO_ARGS)
 
 bench: setup
-	@if [ -f bench/__main__.py ]; then $(ROS_ENV) $(VPY) -m bench $(BENCH_ARGS); \
-	 elif [ -f bench/run_all.py ]; then $(ROS_ENV) $(VPY) bench/run_all.py $(BENCH_ARGS); \
+	@if [ -f bench/__main__.py ]; then $(RUN_ENV) $(VPY) -m bench $(BENCH_ARGS); \
+	 elif [ -f bench/run_all.py ]; then $(RUN_ENV) $(VPY) bench/run_all.py $(BENCH_ARGS); \
 	 else echo "error: no benchmarks yet (bench/__main__.py or bench/run_all.py)"; exit 1; fi
 
 clean:

@@ -15,7 +15,8 @@ and 8 UAV BodyStates with nested Pose/Twist/Accel, as sim_node.conversions does)
 generated classes (``rclpy_construct_us``) vs with ``fast_class(Type)`` (``fast_construct_us``).
 Each figure: median and p99 of ``--reps`` single calls timed with ``time.perf_counter`` after
 ``--warmup`` untimed calls. The generated classes check their fields only when
-ROS_PYTHON_CHECK_FIELDS=1 (read when they are imported; ``make bench`` sets it): the value
+ROS_PYTHON_CHECK_FIELDS=1 (read when they are imported; ``make test`` sets it, ``make bench``
+and ``make demo`` do not): the value
 seen is recorded in ``machine.ros_python_check_fields`` (null = unset).
 
 Writes ``bench/results/codec.json``::

@@ -1,10 +1,11 @@
 """Fast CDR codecs for ROS 2 message types, and light message classes to go with them.
 
 Why: turning a serialized message into rclpy's generated Python objects is where a Python node
-graph spends its time. Measured here (``bench/bench_codec.py``): rclpy deserializes one
-``cable_transport_msgs/SystemState`` with 8 UAVs in about 400-600 us, because it calls the
-generated ``__init__`` (keyword checks, property setters) of every nested message; the codec
-here decodes the same bytes in a few tens of microseconds. The bytes on the wire are unchanged:
+graph spends much of its time. Measured here (``bench/bench_codec.py``, median): rclpy
+deserializes one ``cable_transport_msgs/SystemState`` with 8 UAVs in about 240 us (430 us with
+``ROS_PYTHON_CHECK_FIELDS=1``), because it calls the generated ``__init__`` (keyword checks,
+property setters) of every nested message; the codec here decodes the same bytes in about
+24 us and encodes them in 7 us (rclpy: 58 us). The bytes on the wire are unchanged:
 a node publishes ``codec.encode(msg)`` with ``Publisher.publish(bytes)`` (rclpy then calls
 ``publish_raw``) and subscribes with ``raw=True``; every other ROS tool sees the standard type.
 

@@ -391,18 +391,19 @@ def _parameter_args(argv: Sequence[str]) -> list[str]:
     return out
 
 
-BATCH_S = 0.005  # [s] wait this long before each wait-set rebuild (see _batching_executor)
+BATCH_S = 0.02  # [s] wait this long before each wait (see _batching_executor); << 0.5 s
 
 
 def _batching_executor(base: type) -> type:
     """An executor that lets messages pile up for BATCH_S before each wait.
 
-    rclpy rebuilds its wait set (every subscription, its QoS-event waitables, timers) for each
-    wake-up, then runs every callback that is ready. A recorder subscribed to every topic of
-    the graph otherwise wakes for nearly every single message, so that O(subscriptions)
-    rebuild dominated its CPU (about 200 us per message at ~30 subscriptions). Latency does
-    not matter to a recorder (receive stamps come from the middleware), so one short sleep per
-    rebuild serves a whole batch.
+    Every wake-up re-arms the wait set (one entry per subscription and timer) and costs a
+    context switch; a recorder subscribed to every topic of the graph otherwise wakes for
+    nearly every single message (with rclpy's own executor that cost about 200 us per message
+    at ~30 subscriptions). Latency does not matter to a recorder (receive stamps come from the
+    middleware) and the subscriptions keep up to their queue depth meanwhile, so one short
+    sleep per wait serves a whole batch: at 100 Hz with ~7 messages per tick, 20 ms gather
+    ~14 messages, well inside the default depth.
     """
 
     class BatchingExecutor(base):  # type: ignore[misc, valid-type]

@@ -14,6 +14,7 @@ from geometry_msgs.msg import Pose, Twist
 from sensor_msgs.msg import Joy
 
 from cable_transport.geometry import quat_to_rot, rot_to_quat
+from cable_transport_ros.cdr import fast_class
 from cable_transport.teleop.filter import FilterState
 
 Array = np.ndarray
@@ -74,8 +75,9 @@ def seconds_to_time(t: float) -> Time:
 
 
 def reference_to_msg(state: FilterState, stamp: Time, frame_id: str) -> PayloadReference:
-    """Filter state -> cable_transport_msgs/PayloadReference (twist and accel in world)."""
-    msg = PayloadReference()
+    """Filter state -> cable_transport_msgs/PayloadReference (twist and accel in world), as a
+    light object of the same fields (cable_transport_ros.cdr; ``.to_msg()`` converts)."""
+    msg = fast_class(PayloadReference)()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.tick = int(state.tick)

@@ -23,6 +23,8 @@ from geometry_msgs.msg import Twist
 from rclpy.node import Node
 from sensor_msgs.msg import Joy
 
+from cable_transport_ros.fastio import fast_publisher
+
 from teleop_node.runner import run
 from cable_transport.teleop.filter import FilterState, VelocityCommand, initial_state, step
 from cable_transport.teleop.mapping import initial_joy_state, map_joy, validate_joy
@@ -52,7 +54,7 @@ class TeleopNode(Node):
         self.rejected = {"joy": 0, "cmd_vel": 0, "state": 0}
         self.accepted = {"joy": 0, "cmd_vel": 0}
 
-        self._ref_pub = self.create_publisher(PayloadReference, "/payload/reference", QOS_REFERENCE)
+        self._ref_pub = fast_publisher(self, PayloadReference, "/payload/reference", QOS_REFERENCE)
         self._im_pub = self.create_publisher(InternalMotion, "/internal_motion", QOS_INTERNAL_MOTION)
         self._diag_pub = self.create_publisher(DiagnosticArray, "/teleop/diagnostics", QOS_DIAGNOSTICS)
         self.create_subscription(Joy, "/joy", self._on_joy, QOS_JOY)
