@@ -7,7 +7,8 @@ this executor about 210 us. The standard executor rebuilds its entity lists thro
 generators, builds a new ``WaitSet`` on every wait, wraps every callback in a ``Task``
 coroutine and triggers its own guard condition after every take (a second wake-up per
 message). This one keeps one wait set, re-arms it with the same handles, takes every ready
-entity in one pass and calls the callbacks directly.
+entity in one pass (a ready subscription is drained: all its queued messages, in order) and
+calls the callbacks directly.
 
 What it runs (the nodes of this project use nothing else):
 - subscriptions (plain callbacks, with or without ``MessageInfo``; raw subscriptions too),
@@ -179,12 +180,15 @@ class LeanExecutor:
     def _dispatch(self, ws: Any) -> None:
         for i, s in enumerate(self._subs):
             if ws.is_ready('subscription', i):
-                try:
-                    taken = s.handle.take_message(s.msg_type, s.raw)
-                except InvalidHandle:  # destroyed by an earlier callback of this pass
-                    continue
-                if taken is not None:
-                    if s._callback_type is Subscription.CallbackType.MessageOnly:
+                only_msg = s._callback_type is Subscription.CallbackType.MessageOnly
+                while True:  # drain: every message already queued, in order
+                    try:
+                        taken = s.handle.take_message(s.msg_type, s.raw)
+                    except (InvalidHandle, RuntimeError):  # destroyed by a callback of this pass
+                        break
+                    if taken is None:
+                        break
+                    if only_msg:
                         s.callback(taken[0])
                     else:
                         s.callback(*taken)
