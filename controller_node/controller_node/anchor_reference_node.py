@@ -129,7 +129,9 @@ class AnchorReferenceNode(Node):
         if self.formation is None:
             self.formation = FormationState(geo.n_W)
             self._pose0 = self._pose0 or cv.reference_at_state(cv.payload_state_from_msg(msg))
-        self._add('state', msg.tick, (msg, geo))
+        outs = self._prepare(msg, geo)
+        if outs is not None:
+            self._add('state', msg.tick, outs)
 
     def _on_reference(self, msg: PayloadReferenceMsg) -> None:
         if not cv.is_finite_msg(msg):
@@ -148,15 +150,17 @@ class AnchorReferenceNode(Node):
             return
         self._add('tensions', msg.tick, msg)
 
-    def _on_tick(self, tick: int, msgs: dict[str, Any]) -> None:
+    def _prepare(self, msg: SystemState, geo: cv.CableGeometry) -> Optional[list[Any]]:
+        """Everything of tick k's anchor references that does not depend on the tensions,
+        computed when the state arrives (while the task-space controller and the tension
+        distributor work on the same tick): the formation N_d integrated over one control
+        period (Remark 5) and Prop. 1's anchor kinematics. None if the stamp went backwards."""
         m = self.team.m
-        msg, (state, geo) = msgs['tensions'], msgs['state']
-        tn = cv.tensions_from_msg(msg)
         t = cv.stamp_to_s(msg.header.stamp)
         if self._t_prev is not None and t < self._t_prev:
             self.health.counters.dropped_stale_ticks += 1
-            return
-        ref, stale = self._refs.at(t, self._pose0)  # _pose0 is set: the join needs a state
+            return None
+        ref, stale = self._refs.at(t, self._pose0)  # _pose0 is set with the formation
         self.health.counters.extra['reference_stale_ticks'] += int(stale)
         dt = 0.0 if self._t_prev is None else min(t - self._t_prev, MAX_DT)
         self._t_prev = t
@@ -176,15 +180,22 @@ class AnchorReferenceNode(Node):
         a, adot, addot = anchor_kinematics(
             ref.p_W, ref.R_WL, np.concatenate([ref.v_W, ref.omega_W]), np.concatenate([ref.a_W, ref.omegadot_W]),
             self.team.payload.attachments_L, self.team.cable_lengths, n, ndot, nddot)
-        t_meas = state.cable_tension if len(state.cable_tension) == m else np.zeros(m)
-        outs = [cv.anchor_reference_msg(i, a[i], adot[i], addot[i], n[i], tn.t[i], tn.status,
-                                        cv.copy_header(msg.header), tick, state.uavs[i], geo.n_W[i],
+        t_meas = msg.cable_tension if len(msg.cable_tension) == m else np.zeros(m)
+        return [cv.anchor_reference_msg(i, a[i], adot[i], addot[i], n[i], 0.0, 0,
+                                        cv.copy_header(msg.header), msg.tick, msg.uavs[i], geo.n_W[i],
                                         float(t_meas[i])) for i in range(m)]
+
+    def _on_tick(self, tick: int, msgs: dict[str, Any]) -> None:
+        """Tensions k joined with the prepared references of state k: fill in t_d,i, publish."""
+        outs, tn = msgs['state'], cv.tensions_from_msg(msgs['tensions'])
+        status = int(tn.status)
+        for out, t_i in zip(outs, tn.t.tolist()):
+            out.tension, out.tension_status = t_i, status
         for pub, out in zip(self._pubs, outs):
             pub.publish(out)
         if self._pub_array is not None:
-            self._pub_array.publish(cv.AnchorReferenceArray(header=cv.copy_header(msg.header), tick=tick,
-                                                         anchors=outs))
+            self._pub_array.publish(cv.AnchorReferenceArray(header=cv.copy_header(outs[0].header), tick=tick,
+                                                            anchors=outs))
         self.health.counters.published += 1
 
     def _status(self) -> tuple[int, str]:

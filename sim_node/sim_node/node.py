@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 import time
 from functools import partial
+from typing import Any
 
 import numpy as np
 import rclpy
@@ -160,8 +161,8 @@ class SimNode(Node):
             return
         self.gate.close()
         rows = self.table.rows(self.state.t)
-        self.pub_applied.publish(conv.applied_commands_msg(
-            rows, self.last_cmd, self.table.stale(), self.tick, self.state.t, latency_s))
+        applied = conv.applied_commands_msg(rows, self.last_cmd, self.table.stale(), self.tick,
+                                            self.state.t, latency_s)
         inputs = conv.stack_rows(rows)
         self.state, info = advance(self.team, self.c.sim, self.state, inputs,
                                    self.c.steps_per_tick, self.ground_wrench)
@@ -169,19 +170,24 @@ class SimNode(Node):
         self.slack_events += int(info.slack_events)
         self.taut_events += int(info.taut_events)
         self.tick += 1
-        self._publish_tick()
+        self._publish_tick(applied)
 
-    def _publish_tick(self) -> None:
+    def _publish_tick(self, applied: Any = None) -> None:
+        """/sim/state of the new tick first (the controllers' critical path), then what only
+        the recorder and the tools read: the commands applied in the last tick, the true state,
+        /clock, markers, diagnostics."""
         s, k = self.state, self.tick
+        args = (self.tension, self.taut, self.residual, k)
+        noisy = measure(s, self.c.sim, self.rng)
+        self.pub_meas.publish(conv.system_state_bytes(self.team, noisy, *args, SystemState.MEASURED))
+        t_sent = time.monotonic()  # the loop starts here: what follows counts in it
+        if applied is not None:
+            self.pub_applied.publish(applied)
+        self.pub_true.publish(conv.system_state_bytes(self.team, s, *args, SystemState.TRUE))
         stamp = conv.stamp_from_seconds(s.t)
         if s.t >= self._t_clock + self._param('clock_period_s') - 1e-9:
             self.pub_clock.publish(fast_class(ClockMsg)(clock=conv.fast_stamp_from_seconds(s.t)))
             self._t_clock = s.t
-        args = (self.tension, self.taut, self.residual, k)
-        self.pub_true.publish(conv.system_state_bytes(self.team, s, *args, SystemState.TRUE))
-        noisy = measure(s, self.c.sim, self.rng)
-        self.pub_meas.publish(conv.system_state_bytes(self.team, noisy, *args, SystemState.MEASURED))
-        t_sent = time.monotonic()  # the loop starts here: markers/diagnostics below count in it
         ticks_per_s = max(1, round(1.0 / self.c.control_period_s))
         marker_hz = self._param('marker_rate_hz')
         if marker_hz > 0 and k % max(1, round(ticks_per_s / marker_hz)) == 0:
