@@ -46,6 +46,12 @@ from rclpy.task import Future
 from rclpy.utilities import get_default_context
 
 
+# spin() waits at most this long per wait [s]: a wake-up lost to a race with a signal or a
+# shutdown from another thread then costs at most this much, and one idle wake per second
+# costs nothing measurable.
+MAX_WAIT_S = 1.0
+
+
 class LeanExecutor:
     """Single-threaded executor with a reused wait set (see the module docstring)."""
 
@@ -56,7 +62,7 @@ class LeanExecutor:
         self._sigint_gc = SignalHandlerGuardCondition(self._context)
         self._wake_gc = GuardCondition(None, None, context=self._context)
         self._context.on_shutdown(self.wake)  # a shutdown from another thread ends the wait
-        self._signature: Optional[tuple] = None
+        self._dirty = True  # entity lists to be (re)built before the next wait
         self._wait_set: Any = None
         self._subs: list[Subscription] = []
         self._timers: list[Any] = []
@@ -78,14 +84,14 @@ class LeanExecutor:
         self._check_supported(node)
         self._nodes.append(node)
         node.executor = self
-        self._signature = None
+        self._dirty = True
         self.wake()
         return True
 
     def remove_node(self, node: Node) -> None:
         if node in self._nodes:
             self._nodes.remove(node)
-            self._signature = None
+            self._dirty = True
             self.wake()
 
     def get_nodes(self) -> list[Node]:
@@ -106,13 +112,6 @@ class LeanExecutor:
                              f'{names}); use rclpy.executors.SingleThreadedExecutor')
 
     # -- wait set -------------------------------------------------------------------------------
-    def _current_signature(self) -> tuple:
-        # Identity of every entity: any creation or destruction in a callback rebuilds.
-        return tuple((tuple(map(id, n.subscriptions)), tuple(map(id, n.timers)),
-                      tuple(map(id, n.services)), tuple(map(id, n.guards)),
-                      tuple(map(id, n.waitables)), tuple(map(id, n.clients)))
-                     for n in self._nodes)
-
     def _rebuild(self) -> None:
         subs, timers, services, guards, waitables = [], [], [], [], []
         for n in self._nodes:
@@ -138,11 +137,13 @@ class LeanExecutor:
         with self._context.handle:
             self._wait_set = _rclpy.WaitSet(n_subs, n_guards, n_timers, n_clients, n_services,
                                             n_events, self._context.handle)
-        self._signature = self._current_signature()
+        self._dirty = False
 
     # -- spinning -------------------------------------------------------------------------------
     def wake(self) -> None:
-        """Make a blocked ``spin_once`` return (thread-safe)."""
+        """Make a blocked ``spin_once`` return (thread-safe). rclpy's Node calls this after
+        every creation or destruction of an entity, so it also marks the wait set for a rebuild."""
+        self._dirty = True
         try:
             self._wake_gc.trigger()
         except (InvalidHandle, RuntimeError):  # already destroyed
@@ -154,7 +155,7 @@ class LeanExecutor:
             raise ExternalShutdownException()
         if not self._context.ok():
             raise ExternalShutdownException()
-        if self._signature is None or self._current_signature() != self._signature:
+        if self._dirty:
             self._rebuild()
         ws = self._wait_set
         ws.clear_entities()
@@ -216,7 +217,7 @@ class LeanExecutor:
 
     def spin(self) -> None:
         while True:
-            self.spin_once(None)
+            self.spin_once(MAX_WAIT_S)
 
     def spin_until_future_complete(self, future: Future,
                                    timeout_sec: Optional[float] = None) -> None:
@@ -225,12 +226,12 @@ class LeanExecutor:
         end = None if timeout_sec is None else time.monotonic() + timeout_sec
         while not future.done():
             if end is None:
-                self.spin_once(None)
+                self.spin_once(MAX_WAIT_S)
             else:
                 left = end - time.monotonic()
                 if left <= 0.0:
                     return
-                self.spin_once(left)
+                self.spin_once(min(left, MAX_WAIT_S))
 
     def shutdown(self, timeout_sec: Optional[float] = None) -> bool:  # noqa: ARG002 - rclpy API
         """Stop: later ``spin*`` calls raise ExternalShutdownException; nodes are released."""
