@@ -12,17 +12,29 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from builtin_interfaces.msg import Duration, Time
+import builtin_interfaces.msg as _builtin
+import geometry_msgs.msg as _geo
+import std_msgs.msg as _std
+import visualization_msgs.msg as _viz
+from builtin_interfaces.msg import Time
 from cable_transport.geometry import rot_to_quat
-from geometry_msgs.msg import Point, Quaternion
-from std_msgs.msg import ColorRGBA
-from visualization_msgs.msg import Marker, MarkerArray
+from cable_transport_ros.cdr import fast_class
+
+# Built as light objects (cable_transport_ros.cdr; ``.to_msg()`` converts), published through
+# FastPublisher: a MarkerArray of the generated classes took ~4 ms to build and 1.2 ms to
+# serialize on the simulator's thread, 10 times a second. Constants: the generated classes.
+Duration = fast_class(_builtin.Duration)
+Point = fast_class(_geo.Point)
+Quaternion = fast_class(_geo.Quaternion)
+ColorRGBA = fast_class(_std.ColorRGBA)
+Marker = fast_class(_viz.Marker)
+MarkerArray = fast_class(_viz.MarkerArray)
+MarkerMsg = _viz.Marker
 
 
 
 def rot_to_msg(R: NDArray[np.float64]) -> Quaternion:
-    """Rotation matrix (3, 3) -> geometry_msgs/Quaternion (x, y, z, w) of the generated class
-    (markers are built as generated messages; the per-tick messages as fast objects)."""
+    """Rotation matrix (3, 3) -> geometry_msgs/Quaternion (x, y, z, w)."""
     w, x, y, z = rot_to_quat(np.asarray(R, dtype=float))
     return Quaternion(x=float(x), y=float(y), z=float(z), w=float(w))
 
@@ -65,7 +77,7 @@ def _marker(ns: str, idx: int, kind: int, stamp: Time, frame_id: str) -> Marker:
     mk.ns = ns
     mk.id = idx
     mk.type = kind
-    mk.action = Marker.ADD
+    mk.action = MarkerMsg.ADD
     mk.pose.orientation.w = 1.0
     mk.lifetime = Duration(sec=0, nanosec=0)
     return mk
@@ -81,7 +93,7 @@ def build_markers(team: Any, state: Any, tension: Array, taut: Sequence[bool], s
     """Markers of payload, UAVs, cables (by tension [N]) and ground end-effectors."""
     out = MarkerArray()
     b_L = team.payload.attachments_L
-    box = _marker('payload', 0, Marker.CUBE, stamp, frame_id)
+    box = _marker('payload', 0, MarkerMsg.CUBE, stamp, frame_id)
     centre_L = 0.5 * (b_L.max(axis=0) + b_L.min(axis=0))
     box.pose.position = _pt(state.p_W + state.R_WL @ centre_L)
     box.pose.orientation = rot_to_msg(state.R_WL)
@@ -92,7 +104,7 @@ def build_markers(team: Any, state: Any, tension: Array, taut: Sequence[bool], s
 
     b_W = state.p_W + b_L @ state.R_WL.T
     for i in range(len(state.a_W)):
-        uav = _marker('uavs', i, Marker.SPHERE, stamp, frame_id)
+        uav = _marker('uavs', i, MarkerMsg.SPHERE, stamp, frame_id)
         uav.pose.position = _pt(state.a_W[i])
         uav.pose.orientation = rot_to_msg(state.R_WB[i])
         uav.scale.x = uav.scale.y = UAV_DIAMETER
@@ -100,7 +112,7 @@ def build_markers(team: Any, state: Any, tension: Array, taut: Sequence[bool], s
         uav.color = _rgba((0.2, 0.2, 0.2, 1.0))
         out.markers.append(uav)
 
-        cable = _marker('cables', i, Marker.LINE_LIST, stamp, frame_id)
+        cable = _marker('cables', i, MarkerMsg.LINE_LIST, stamp, frame_id)
         cable.scale.x = 0.01  # line width [m]
         cable.points = [_pt(b_W[i]), _pt(state.a_W[i])]
         cable.color = _rgba(tension_color(float(tension[i]), bool(taut[i]),
@@ -108,7 +120,7 @@ def build_markers(team: Any, state: Any, tension: Array, taut: Sequence[bool], s
         out.markers.append(cable)
 
     for j, robot in enumerate(team.ground):
-        ee = _marker('ground', j, Marker.CYLINDER, stamp, frame_id)
+        ee = _marker('ground', j, MarkerMsg.CYLINDER, stamp, frame_id)
         ee.pose.position = _pt(state.p_W + state.R_WL @ robot.grasp_L)
         ee.pose.orientation = rot_to_msg(state.R_WL)
         ee.scale.x = ee.scale.y = 0.08

@@ -68,7 +68,7 @@ class SimNode(Node):
         self.pub_clock = fast_publisher(self, ClockMsg, '/clock', QOS_CLOCK)
         self.pub_true = fast_publisher(self, SystemState, '/sim/state_true', QOS_STATE)
         self.pub_meas = fast_publisher(self, SystemState, '/sim/state', QOS_STATE)
-        self.pub_markers = self.create_publisher(MarkerArray, '/sim/markers', QOS_MARKERS)
+        self.pub_markers = fast_publisher(self, MarkerArray, '/sim/markers', QOS_MARKERS)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/sim/diagnostics', QOS_DIAGNOSTICS)
         self.pub_applied = fast_publisher(self, UavCommandArray, '/sim/applied_commands', QOS_STATE)
         self.last_cmd: list[UavCommand | None] = [None] * m  # last valid message per UAV
