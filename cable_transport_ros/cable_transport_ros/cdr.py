@@ -358,6 +358,7 @@ class _Gen:
             return out
         if kind == 'string':
             return self.dalign(4) + ['_n, = _U32.unpack_from(buf, o)',
+                                     'if _n < 1 or o + 4 + _n > len(buf): raise ValueError("string length %d" % _n)',
                                      f'x.{".".join(op[1])} = bytes(buf[o + 4:o + 3 + _n]).decode()',
                                      'o += 4 + _n']
         _, base, n, path_t = op
@@ -387,6 +388,7 @@ class _Gen:
         elif base == 'string':
             out += ['_l = []', 'for _i in range(_n):'] + ['    ' + x for x in self.dalign(4)] + [
                 '    _m, = _U32.unpack_from(buf, o)',
+                '    if _m < 1 or o + 4 + _m > len(buf): raise ValueError("string length %d" % _m)',
                 '    _l.append(bytes(buf[o + 4:o + 3 + _m]).decode())', '    o += 4 + _m',
                 f'{target} = _l']
         else:

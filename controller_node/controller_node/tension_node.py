@@ -18,7 +18,8 @@ from typing import Any, Optional
 
 import numpy as np
 from cable_transport.control.tension import (TensionResult, TensionStatus, distribute_clarabel,
-                                             distribute_fast, distribute_pinv)
+                                             distribute_fast)
+from cable_transport.control.tick import pinv_baseline  # Cholesky fast path, lstsq fallback
 from cable_transport.kinematics import wrench_matrix
 from cable_transport_msgs.msg import TaskSpaceCommand, TensionVector
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -118,7 +119,7 @@ class TensionDistributorNode(Node):
             return res
         if self._solver == 'clarabel':
             return distribute_clarabel(W, f, self._t_min, self._t_max)
-        return distribute_pinv(W, f, self._t_min, self._t_max)
+        return pinv_baseline(W, f, self._t_min, self._t_max)
 
     def _on_tick(self, cmd: TaskSpaceCommand) -> None:
         geo = cv.geometry_from_task_space_command(self.team, cmd)
@@ -128,7 +129,7 @@ class TensionDistributorNode(Node):
         t0 = time.perf_counter()
         res = self._solve(W, f_d)
         solve_us = 1e6 * (time.perf_counter() - t0)
-        base = res if self._solver == 'pinv' else distribute_pinv(W, f_d, self._t_min, self._t_max)
+        base = res if self._solver == 'pinv' else pinv_baseline(W, f_d, self._t_min, self._t_max)
         self._last_status = TensionStatus(res.status)
         if res.status != TensionStatus.OPTIMAL:
             self.health.counters.extra['status_not_optimal'] += 1

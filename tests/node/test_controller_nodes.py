@@ -158,6 +158,13 @@ def test_task_space_hover_wrench_and_nan_rejection(h: Harness):
     ps.publish(hover_state(7, 1.02))
     assert h.until(lambda: len(out) >= 2)
     assert [c.tick for c in out] == [5, 7]  # nothing published for the NaN tick
+    # bytes that are not a SystemState (truncated CDR) are rejected and counted, not decoded
+    invalid_before = node.health.counters.rejected_invalid
+    ps.publish(b'\x00\x01\x00\x00' + b'\x05' * 21)
+    assert h.until(lambda: node.health.counters.rejected_invalid == invalid_before + 1)
+    ps.publish(hover_state(8, 1.03))
+    assert h.until(lambda: len(out) >= 3)
+    assert [c.tick for c in out] == [5, 7, 8]
 
 
 def test_task_space_stale_reference_holds_pose(h: Harness):

@@ -123,6 +123,12 @@ def test_truncated_data_is_a_value_error() -> None:
     for cut in (3, 20, len(wire) // 2, len(wire) - 9):
         with pytest.raises(ValueError, match='SystemState'):
             codec.decode(wire[:cut])
+    # a string whose length runs past the end (even as the last field) is malformed
+    from diagnostic_msgs.msg import KeyValue
+
+    kv = serialize_message(KeyValue(key='a', value='bc'))
+    with pytest.raises(ValueError, match='KeyValue'):
+        codec_for(KeyValue).decode(kv[:-2])
 
 
 def test_fast_class_constructor_matches_the_generated_one() -> None:
