@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from cable_transport.control.uav import (AnchorSetpoint, UavState, attitude_control, position_control,
                                          thrust_torque_control)
@@ -78,3 +79,35 @@ def test_closed_loop_tracks_anchor_trajectory_with_cable_force():
     errs = np.array(errs)
     assert errs[0] > 0.3
     assert errs[-2000:].max() < 5e-3, errs[-2000:].max()
+
+
+def test_single_uav_float_path_equals_the_batch_row():
+    from cable_transport.control.uav import position_control_batch
+
+    rng = np.random.default_rng(21)
+    for k in range(400):
+        uav = Uav(mass=float(rng.uniform(0.5, 2.0)), inertia_diag=np.ones(3) * 0.01,
+                  thrust_min=0.0, thrust_max=float(rng.uniform(10.0, 60.0)))
+        gains = Gains(k1=rng.uniform(1.0, 20.0, 3), k2=rng.uniform(1.0, 60.0, 3))
+        R = so3_exp(rng.normal(size=3))
+        st = UavState(a_W=rng.normal(size=3), v_W=rng.normal(size=3), R_WB=R, omega_B=np.zeros(3))
+        n = rng.normal(size=3)
+        sp = AnchorSetpoint(a_W=rng.normal(size=3), v_W=rng.normal(size=3), acc_W=rng.normal(size=3),
+                            n_W=n / np.linalg.norm(n), tension=float(rng.uniform(0.0, 10.0)),
+                            yaw=float(rng.uniform(-np.pi, np.pi)))
+        if k % 4 == 1:  # F along the heading: the alternative b1 construction
+            F_dir = np.array([np.cos(sp.yaw), np.sin(sp.yaw), 0.0])
+            sp = AnchorSetpoint(a_W=st.a_W, v_W=st.v_W, acc_W=10.0 * F_dir - np.array([0, 0, 9.81]),
+                                n_W=sp.n_W, tension=0.0, yaw=sp.yaw)
+        if k % 4 == 2:  # F = 0: b3 = e3
+            sp = AnchorSetpoint(a_W=st.a_W, v_W=st.v_W, acc_W=np.array([0.0, 0.0, -9.81]),
+                                n_W=sp.n_W, tension=0.0, yaw=sp.yaw)
+        out = position_control(uav, gains, st, sp, 9.81)
+        thrust, R_d, w_d = position_control_batch(
+            np.array([uav.mass]), gains.k1, gains.k2, st.a_W[None], st.v_W[None], st.R_WB[None],
+            sp.a_W[None], sp.v_W[None], sp.acc_W[None], sp.n_W[None], np.array([sp.tension]),
+            np.array([sp.yaw]), np.array([uav.thrust_min]), np.array([uav.thrust_max]), 9.81)
+        assert out.thrust == pytest.approx(float(thrust[0]), rel=1e-12, abs=1e-12)
+        assert np.allclose(out.R_d, R_d[0], atol=1e-12)
+        assert np.allclose(out.omega_d_B, w_d[0])
+        assert np.allclose(out.R_d.T @ out.R_d, np.eye(3), atol=1e-12)

@@ -37,6 +37,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Optional
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -156,6 +158,41 @@ def position_control_batch(
     return thrust, R_d, np.einsum("mji,mj->mi", R_d, w_W)
 
 
+def _position_control_floats(uav: Uav, k1: list, k2: list, state: UavState, sp: AnchorSetpoint,
+                             gravity: float) -> ThrustAttitude:
+    """One row of :func:`position_control_batch` (no feed-forward of jerk / yaw rate)."""
+    ax, ay, az = np.asarray(state.a_W, dtype=float).tolist()
+    vx, vy, vz = np.asarray(state.v_W, dtype=float).tolist()
+    dx, dy, dz = np.asarray(sp.a_W, dtype=float).tolist()
+    ux, uy, uz = np.asarray(sp.v_W, dtype=float).tolist()
+    cx, cy_, cz = np.asarray(sp.acc_W, dtype=float).tolist()
+    nx, ny, nz = np.asarray(sp.n_W, dtype=float).tolist()
+    m, t = float(uav.mass), float(sp.tension)
+    Fx = m * (k1[0] * (ux - vx) + cx + k2[0] * (dx - ax)) + nx * t
+    Fy = m * (k1[1] * (uy - vy) + cy_ + k2[1] * (dy - ay)) + ny * t
+    Fz = m * (k1[2] * (uz - vz) + cz + k2[2] * (dz - az) + gravity) + nz * t
+    nF = math.sqrt(Fx * Fx + Fy * Fy + Fz * Fz)
+    if nF <= 1e-12:
+        b3x, b3y, b3z = 0.0, 0.0, 1.0
+    else:
+        b3x, b3y, b3z = Fx / nF, Fy / nF, Fz / nF
+    cy, sy = math.cos(sp.yaw), math.sin(sp.yaw)
+    d = b3x * cy + b3y * sy
+    b1x, b1y, b1z = cy - d * b3x, sy - d * b3y, -d * b3z
+    b2n = math.sqrt(b1x * b1x + b1y * b1y + b1z * b1z)
+    if b2n < 0.1:  # b3 (nearly) along b1c: b1 from b2c = [-sy, cy, 0] x b3
+        b1x, b1y, b1z = cy * b3z, sy * b3z, -sy * b3y - cy * b3x
+        na = math.sqrt(b1x * b1x + b1y * b1y + b1z * b1z)
+        b1x, b1y, b1z = b1x / na, b1y / na, b1z / na
+    elif b2n > 1e-12:
+        b1x, b1y, b1z = b1x / b2n, b1y / b2n, b1z / b2n
+    b2x, b2y, b2z = b3y * b1z - b3z * b1y, b3z * b1x - b3x * b1z, b3x * b1y - b3y * b1x
+    R_d = np.array([[b1x, b2x, b3x], [b1y, b2y, b3y], [b1z, b2z, b3z]])
+    e3 = np.asarray(state.R_WB, dtype=float)[:, 2].tolist()
+    thrust = min(max(Fx * e3[0] + Fy * e3[1] + Fz * e3[2], float(uav.thrust_min)), float(uav.thrust_max))
+    return ThrustAttitude(thrust=thrust, R_d=R_d, omega_d_B=np.zeros(3))
+
+
 def so3_log_batch(E: Array) -> Array:
     """Rotation vectors (m, 3) of rotation matrices E (m, 3, 3), |phi| <= pi."""
     from ..geometry import so3_log
@@ -199,7 +236,16 @@ def attitude_control_batch(
 def position_control(
     uav: Uav, gains: Gains, state: UavState, sp: AnchorSetpoint, gravity: float = 9.81
 ) -> ThrustAttitude:
-    """Outer loop (27), corrected: thrust and desired attitude for one UAV (module docstring)."""
+    """Outer loop (27), corrected: thrust and desired attitude for one UAV (module docstring).
+
+    Without jerk / yaw-rate feed-forward (what the node sends) it runs on Python floats, the
+    same arithmetic as :func:`position_control_batch` for one row (tested equal): a UAV node
+    runs this once per tick and numpy's per-call overhead on 3-vectors was most of its cost.
+    """
+    k1 = np.asarray(gains.k1, dtype=float)
+    k2 = np.asarray(gains.k2, dtype=float)
+    if sp.jerk_W is None and sp.yaw_rate == 0.0 and k1.shape == (3,) and k2.shape == (3,):
+        return _position_control_floats(uav, k1.tolist(), k2.tolist(), state, sp, gravity)
     jerk = None if sp.jerk_W is None else np.asarray(sp.jerk_W, dtype=float)[None]
     yr = None if sp.yaw_rate == 0.0 else np.array([sp.yaw_rate])
     thrust, R_d, w_d = position_control_batch(
