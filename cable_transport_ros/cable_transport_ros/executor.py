@@ -23,6 +23,13 @@ coroutine (``async def``) callbacks. QoS event handlers (incompatible QoS, lost 
 left out of the wait set unless ``qos_events=True``: each one is another entity to re-arm and
 check on every wake-up; the graph's QoS is fixed by the project (docs/GRAPH_CONTRACT.md).
 
+Garbage collection: ``spin`` and ``spin_until_future_complete`` first collect and then
+``gc.freeze()`` everything allocated so far (unless ``freeze_gc=False``). A node process holds
+~60,000 objects after start-up (numpy, numba, rclpy); one full collection of them took 47 ms
+here, and those pauses were most of the simulator's missed real-time ticks (gaps of 22-70 ms
+at 100 Hz with no other node running). Frozen objects are never collected, which costs
+nothing for start-up state that lives as long as the process.
+
 Shutdown: like rclpy's executors, a SIGINT raises ``KeyboardInterrupt`` in the spinning thread
 (the signal guard condition wakes the wait) and a shut-down context (SIGTERM, or
 ``rclpy.shutdown()``) raises ``rclpy.executors.ExternalShutdownException``.
@@ -30,6 +37,7 @@ Exceptions raised by callbacks propagate out of ``spin*`` unchanged.
 """
 from __future__ import annotations
 
+import gc
 import time
 from typing import Any, Optional
 
@@ -55,7 +63,8 @@ MAX_WAIT_S = 1.0
 class LeanExecutor:
     """Single-threaded executor with a reused wait set (see the module docstring)."""
 
-    def __init__(self, context: Optional[Context] = None, *, qos_events: bool = False) -> None:
+    def __init__(self, context: Optional[Context] = None, *, qos_events: bool = False,
+                 freeze_gc: bool = True) -> None:
         self._context = context if context is not None else get_default_context()
         self._qos_events = bool(qos_events)
         self._nodes: list[Node] = []
@@ -70,6 +79,7 @@ class LeanExecutor:
         self._guards: list[GuardCondition] = []
         self._waitables: list[Any] = []
         self._is_shutdown = False
+        self._freeze_gc, self._frozen = bool(freeze_gc), False
         self.wakeups = 0  # wait() returns, for tests and benchmarks
 
     @property
@@ -172,6 +182,17 @@ class LeanExecutor:
         for w in self._waitables:
             w.add_to_wait_set(ws)
         timeout_ns = -1 if timeout_sec is None else max(0, int(timeout_sec * 1e9))
+        # Wake for the next timer ourselves: with this reused wait set rcl_wait overslept
+        # timer deadlines (a 20 ms timer with 3 ms callbacks: gaps of 40-90 ms, 7 in 5 s;
+        # the simulator's real-time clock missed 13 % of its ticks with no other node running).
+        for t in self._timers:
+            try:
+                left = t.handle.time_until_next_call()
+            except (InvalidHandle, RuntimeError):
+                continue
+            if left is not None:
+                left = max(0, int(left))
+                timeout_ns = left if timeout_ns < 0 else min(timeout_ns, left)
         ws.wait(timeout_ns)
         self.wakeups += 1
         if self._is_shutdown or not self._context.ok():
@@ -215,13 +236,21 @@ class LeanExecutor:
             if w.is_ready(ws):
                 _run_coroutine(w.execute(w.take_data()))
 
+    def _freeze_heap(self) -> None:
+        if self._freeze_gc and not self._frozen:
+            self._frozen = True
+            gc.collect()
+            gc.freeze()
+
     def spin(self) -> None:
+        self._freeze_heap()
         while True:
             self.spin_once(MAX_WAIT_S)
 
     def spin_until_future_complete(self, future: Future,
                                    timeout_sec: Optional[float] = None) -> None:
         """Spin until ``future`` is done or ``timeout_sec`` (None = no limit) has passed."""
+        self._freeze_heap()
         future.add_done_callback(lambda _f: self.wake())
         end = None if timeout_sec is None else time.monotonic() + timeout_sec
         while not future.done():

@@ -53,6 +53,11 @@ class SimNode(Node):
         hover = hover_inputs(self.team, self.state)
         self.hover_rows = conv.rows_from_inputs(hover)
         self.safe_thrust = [float(hover.thrust[i] * hover.R_d[i][2, 2]) for i in range(m)]
+        # Load the compiled physics kernel now (numba's on-disk cache: ~1 s the first time),
+        # not inside the first tick: in real-time mode that stall counted as ~1 s of missed
+        # ticks. The result is discarded (advance is pure); measure() uses its own generator.
+        advance(self.team, c.sim, self.state, hover, c.steps_per_tick, None)
+        measure(self.state, c.sim, np.random.default_rng(0))
         self.table = CommandTable(self.hover_rows, self._safe_row, self._param('command_timeout_s'))
         self.gate = LockstepGate(m, self._param('lockstep_timeout_s'))
         self.rt = RealtimeStats(c.control_period_s)
