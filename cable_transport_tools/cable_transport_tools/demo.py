@@ -19,7 +19,7 @@ from pathlib import Path
 
 from cable_transport.errors import ConfigError
 
-from .procs import NodeProcesses, executable, ros_args
+from .procs import NodeProcesses, executable, raise_priority, ros_args
 from .report import format_table, report
 from .scenario import Scenario, config_dir, list_scenarios, load_scenario, node_commands
 
@@ -37,6 +37,7 @@ def _env(domain_id: int | None) -> dict[str, str]:
 # Recorded through their per-tick bundles instead (/anchor_references, /sim/applied_commands):
 # 2m fewer deliveries per tick for the recorder and 2m fewer subscribers for the publishers.
 PER_UAV_TOPICS = ["/uav*/anchor_reference", "/uav*/command"]
+SIM_NICE_REALTIME = -10  # sim_node's niceness in real-time runs (see run_scenario)
 
 
 class _Progress:
@@ -106,6 +107,7 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         rec_params["exclude"] = PER_UAV_TOPICS
     rec_argv = [executable("ct_record"), *ros_args(rec_params)]
     progress = None
+    sim_nice = 0
     t_start = time.monotonic()
     status = "completed"
     with NodeProcesses(env, log_dir) as procs:
@@ -114,7 +116,13 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
             for name, argv in commands:
                 if name == "sim_node":
                     time.sleep(1.5)  # let the graph discover itself before the first tick
-                procs.start(name, argv)
+                p = procs.start(name, argv)
+                if name == "sim_node" and meta["mode"] == "realtime":
+                    # The simulator stands for the physical world: its wall-clock timer must
+                    # not queue behind eight controllers that became runnable together.
+                    # Measured (4 x 10 s of B at 100 Hz, separate): 3.4-6.5 % missed ticks
+                    # with nice -10, 9.7-10.1 % without.
+                    sim_nice = SIM_NICE_REALTIME if raise_priority(p.pid, SIM_NICE_REALTIME) else 0
             progress = _Progress(env)
             last_print = 0.0
             tty = sys.stdout.isatty()
@@ -154,6 +162,7 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         raise RuntimeError(f"run {sc.name}: no recording was written ({status}); logs in {log_dir}")
     summary = report(mcap_path, figures=figures)
     summary["status"] = status
+    summary["sim_nice"] = sim_nice  # niceness given to sim_node (real-time mode, if permitted)
     summary["wall_seconds_total"] = time.monotonic() - t_start
     summary_path = mcap_path.with_suffix("").with_name(mcap_path.stem + ".summary.json")
     text = json.dumps(summary, indent=2, sort_keys=True)

@@ -136,6 +136,16 @@ def _terminate(p: subprocess.Popen, timeout: float) -> None:
     _signal_group(p, signal.SIGKILL)
 
 
+def raise_priority(pid: int, nice: int = -10) -> bool:
+    """Give a process a larger CPU share (``setpriority``; needs root or CAP_SYS_NICE).
+    Returns False, changing nothing, when that is not permitted."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, pid, nice)
+    except (PermissionError, ProcessLookupError, OSError):
+        return False
+    return True
+
+
 def clean_shared_memory(env: Mapping[str, str] | None = None) -> None:
     """Remove FastDDS shared-memory segments of dead processes (``fastdds shm clean``)."""
     tool = Path(sys.prefix) / "bin" / "fastdds"
