@@ -29,6 +29,7 @@ from dataclasses import dataclass, replace
 from typing import Dict, List, Optional, Tuple
 
 import rclpy
+from rclpy.duration import Duration
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -214,6 +215,9 @@ def run(node: KeyboardNode, executor: SingleThreadedExecutor, fd: int, out) -> N
     if rclpy.ok(context=node.context):
         _, axes, buttons = joy_values(KeyState(), time.monotonic())
         node.publish(axes, buttons)
+        # the process exits next: make sure the subscribers have it (reliable QoS) first;
+        # without this the safe message was lost now and then (flaky test, CI)
+        node.pub.wait_for_all_acked(Duration(seconds=1.0))
 
 
 def main(args=None) -> int:
