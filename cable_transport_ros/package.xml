@@ -3,11 +3,12 @@
 <package format="3">
   <name>cable_transport_ros</name>
   <version>0.1.0</version>
-  <description>rclpy helpers shared by the cable_transport nodes: a lean executor.</description>
+  <description>rclpy helpers shared by the cable_transport nodes: a lean executor, generated CDR codecs and light message classes.</description>
   <maintainer email="dev@cable-transport.invalid">cable_transport developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -15,7 +15,7 @@ setup(
     zip_safe=False,
     maintainer='cable_transport developers',
     maintainer_email='dev@cable-transport.invalid',
-    description='rclpy helpers shared by the cable_transport nodes: a lean executor.',
+    description='rclpy helpers shared by the cable_transport nodes: a lean executor, CDR codecs, light messages.',
     license='Apache-2.0',
     python_requires='>=3.10',
 )

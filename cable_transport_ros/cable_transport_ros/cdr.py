@@ -19,7 +19,11 @@ a node publishes ``codec.encode(msg)`` with ``Publisher.publish(bytes)`` (rclpy 
   sequence of a message made only of doubles (e.g. ``BodyState[]``, 19 doubles each) may
   also be given as an (n, 19) float array, in field order (no per-element objects at all).
 - ``decode`` also records whether every floating-point value was finite (``obj.finite()``),
-  so nodes can reject NaN/inf without a second pass.
+  so nodes can reject NaN/inf without a second pass. It is computed from sums of the values
+  (as ``controller_node.conversions.is_finite_msg`` does), so finite values whose sum
+  overflows count as non-finite too; it describes the object as decoded, not later edits.
+- Bounded strings and sequences are encoded like unbounded ones; their bounds are not
+  checked (no type of this project has any).
 
 Wire format: XCDR1 little-endian (encapsulation ``00 01 00 00``), as rmw_fastrtps writes it for
 ROS 2 types: primitives aligned to their size relative to the end of the 4-byte header,
@@ -205,6 +209,8 @@ class _Gen:
         fields, ('string', path), ('seq'|'array', base, n, path), ('msg', class, path) for
         nested messages inside sequences/arrays."""
         ops: list[tuple] = []
+        if not ros_class.get_fields_and_field_types():
+            return [('pad1', ())]  # std_msgs/Empty: rmw_fastrtps writes one dummy byte
         for fname, typ in ros_class.get_fields_and_field_types().items():
             kind, base, n = _parse(typ)
             if base in _UNSUPPORTED:
@@ -244,8 +250,6 @@ class _Gen:
         lines = [f'def {fn}(o, b):']
         for op in self.runs(self.type_ops(ros_class)):
             lines += ['    ' + x for x in self.enc_op(op)]
-        if len(lines) == 1:
-            lines.append('    pass')
         exec('\n'.join(lines) + '\n', self.env)  # noqa: S102
         return fn
 
@@ -256,6 +260,8 @@ class _Gen:
 
     def enc_op(self, op: tuple) -> list[str]:
         kind = op[0]
+        if kind == 'pad1':
+            return ["b += b'\\x00'"]
         if kind == 'run':
             _, size, codes, paths = op
             values = ', '.join('o.' + '.'.join(p) for p in paths)
@@ -276,7 +282,10 @@ class _Gen:
             if dtype is not None:
                 dt = self.name('dt')
                 self.env[dt] = np.dtype(dtype).newbyteorder('<')
-                out += ['if len(_v):'] + ['    ' + x for x in self.align(size)] + \
+                out += [f'if isinstance(_v, (bytes, bytearray)): _v = _np.frombuffer(_v, {dt})',
+                        f'elif isinstance(_v, _np.ndarray) and _v.ndim != 1: raise ValueError('
+                        f'"{".".join(path_t)}: needs a 1-D sequence, got shape %s" % (_v.shape,))',
+                        'if len(_v):'] + ['    ' + x for x in self.align(size)] + \
                        [f'    b += _np.asarray(_v, {dt}).tobytes()']
             else:  # octet/byte: a bytes object or a list of 1-byte bytes
                 out += ["b += bytes(_v) if isinstance(_v, (bytes, bytearray)) else b''.join(_v)"]
@@ -345,6 +354,9 @@ class _Gen:
 
     def dec_op(self, op: tuple) -> list[str]:
         kind = op[0]
+        if kind == 'pad1':
+            return ['if o >= len(buf): raise ValueError("no dummy byte of an empty message")',
+                    'o += 1']
         if kind == 'run':
             _, size, codes, paths = op
             s = self.struct(''.join(codes))
@@ -383,7 +395,8 @@ class _Gen:
                     out += ['if fin and _n and not _isfinite(float(_a.sum())): fin = False']
                 out += [f'{target} = _a']
             else:
-                out += [f'{target} = [bytes(buf[o + _i:o + _i + 1]) for _i in range(_n)]',
+                out += ['if o + _n > len(buf): raise ValueError("%d bytes past the end" % _n)',
+                        f'{target} = [bytes(buf[o + _i:o + _i + 1]) for _i in range(_n)]',
                         'o += _n']
         elif base == 'string':
             out += ['_l = []', 'for _i in range(_n):'] + ['    ' + x for x in self.dalign(4)] + [

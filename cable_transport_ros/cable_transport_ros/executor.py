@@ -2,8 +2,9 @@
 
 Why: on this 2-core machine the node graph's cost is in rclpy, not in the math. Measured with
 a two-process ping-pong of a small message (``bench/bench_executor.py``), rclpy's
-``SingleThreadedExecutor`` spends about 470 us of CPU per received-and-answered message,
-this executor about 210 us. The standard executor rebuilds its entity lists through Python
+``SingleThreadedExecutor`` spends about 455 us of CPU per received-and-answered message,
+this executor about 234 us (``bench/results/executor.json``). The standard executor rebuilds
+its entity lists through Python
 generators, builds a new ``WaitSet`` on every wait, wraps every callback in a ``Task``
 coroutine and triggers its own guard condition after every take (a second wake-up per
 message). This one keeps one wait set, re-arms it with the same handles, takes every ready
@@ -12,14 +13,17 @@ calls the callbacks directly.
 
 What it runs (the nodes of this project use nothing else):
 - subscriptions (plain callbacks, with or without ``MessageInfo``; raw subscriptions too),
-- timers (any clock, sim time included: readiness comes from rcl),
+- timers (any clock; wall/steady deadlines also cap each wait, sim-time timers are woken by
+  rcl through their clock's jump guard condition),
 - services (the parameter services of every node),
 - guard conditions,
 - futures: :meth:`spin_until_future_complete` returns when the future is done, also when it
   is completed from another thread (a done callback wakes the wait).
 What it does not run: service clients and action clients/servers (``add_node`` of a node with
-clients raises ``ValueError`` naming the node; use ``SingleThreadedExecutor`` for those), and
-coroutine (``async def``) callbacks. QoS event handlers (incompatible QoS, lost messages) are
+clients, or with any waitable other than QoS event handlers, raises ``ValueError`` naming
+the node; use ``SingleThreadedExecutor`` for those), coroutine (``async def``) callbacks, and
+entities created or destroyed from another thread while it spins (all nodes here change their
+entities on the spinning thread). QoS event handlers (incompatible QoS, lost messages) are
 left out of the wait set unless ``qos_events=True``: each one is another entity to re-arm and
 check on every wake-up; the graph's QoS is fixed by the project (docs/GRAPH_CONTRACT.md).
 
@@ -116,6 +120,10 @@ class LeanExecutor:
 
     @staticmethod
     def _check_supported(node: Node) -> None:
+        others = [type(w).__name__ for w in node.waitables if not isinstance(w, EventHandler)]
+        if others:
+            raise ValueError(f'LeanExecutor cannot run {", ".join(others)} (node {node.get_name()}); '
+                             'use rclpy.executors.SingleThreadedExecutor')
         if list(node.clients):
             names = ', '.join(c.srv_name for c in node.clients)
             raise ValueError(f'LeanExecutor cannot run service clients (node {node.get_name()}: '
@@ -123,6 +131,7 @@ class LeanExecutor:
 
     # -- wait set -------------------------------------------------------------------------------
     def _rebuild(self) -> None:
+        self._dirty = False  # first: a wake() during the rebuild asks for another one
         subs, timers, services, guards, waitables = [], [], [], [], []
         for n in self._nodes:
             self._check_supported(n)
@@ -147,7 +156,6 @@ class LeanExecutor:
         with self._context.handle:
             self._wait_set = _rclpy.WaitSet(n_subs, n_guards, n_timers, n_clients, n_services,
                                             n_events, self._context.handle)
-        self._dirty = False
 
     # -- spinning -------------------------------------------------------------------------------
     def wake(self) -> None:
@@ -181,11 +189,13 @@ class LeanExecutor:
         ws.add_guard_condition(self._wake_gc.handle)
         for w in self._waitables:
             w.add_to_wait_set(ws)
-        timeout_ns = -1 if timeout_sec is None else max(0, int(timeout_sec * 1e9))
+        timeout_ns = -1 if timeout_sec is None or timeout_sec < 0 else int(timeout_sec * 1e9)
         # Wake for the next timer ourselves: with this reused wait set rcl_wait overslept
         # timer deadlines (a 20 ms timer with 3 ms callbacks: gaps of 40-90 ms, 7 in 5 s;
         # the simulator's real-time clock missed 13 % of its ticks with no other node running).
         for t in self._timers:
+            if getattr(t.clock, 'ros_time_is_active', False):
+                continue  # sim time: rcl wakes these through the clock's jump guard condition
             try:
                 left = t.handle.time_until_next_call()
             except (InvalidHandle, RuntimeError):
@@ -203,7 +213,9 @@ class LeanExecutor:
         for i, s in enumerate(self._subs):
             if ws.is_ready('subscription', i):
                 only_msg = s._callback_type is Subscription.CallbackType.MessageOnly
-                while True:  # drain: every message already queued, in order
+                for _ in range(max(1, s.qos_profile.depth) if s.qos_profile.depth else 1000):
+                    # drain the queue, in order; at most one queue's worth per pass, so a
+                    # callback slower than its publisher cannot starve the other entities
                     try:
                         taken = s.handle.take_message(s.msg_type, s.raw)
                     except (InvalidHandle, RuntimeError):  # destroyed by a callback of this pass
@@ -225,7 +237,7 @@ class LeanExecutor:
             if ws.is_ready('service', i):
                 try:
                     request, header = s.handle.service_take_request(s.srv_type.Request)
-                except InvalidHandle:
+                except (InvalidHandle, RuntimeError):  # destroyed by a callback of this pass
                     continue
                 if header is not None:
                     s.send_response(s.callback(request, s.srv_type.Response()), header)
@@ -252,7 +264,7 @@ class LeanExecutor:
         """Spin until ``future`` is done or ``timeout_sec`` (None = no limit) has passed."""
         self._freeze_heap()
         future.add_done_callback(lambda _f: self.wake())
-        end = None if timeout_sec is None else time.monotonic() + timeout_sec
+        end = None if timeout_sec is None or timeout_sec < 0 else time.monotonic() + timeout_sec
         while not future.done():
             if end is None:
                 self.spin_once(MAX_WAIT_S)

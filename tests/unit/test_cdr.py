@@ -66,13 +66,14 @@ def _graph_types() -> list[type]:
     from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import CompressedImage, Imu, Joy, JointState
-    from std_msgs.msg import Header
+    from std_msgs.msg import ByteMultiArray, Empty, Header, UInt8MultiArray
     from visualization_msgs.msg import MarkerArray
 
     ours = [getattr(m, n) for n in dir(m) if not n.startswith('_') and hasattr(getattr(m, n), 'get_fields_and_field_types')]
     assert len(ours) == len(list((__import__("pathlib").Path(__file__).resolve().parents[2] / "cable_transport_msgs" / "msg").glob("*.msg")))
     return ours + [Time, Header, Clock, PoseStamped, TwistStamped, WrenchStamped, Joy, Imu,
-                   JointState, CompressedImage, DiagnosticArray, MarkerArray]
+                   JointState, CompressedImage, DiagnosticArray, MarkerArray, Empty, ByteMultiArray,
+                   UInt8MultiArray]
 
 
 @pytest.mark.parametrize('cls', _graph_types(), ids=lambda c: c.__name__)
@@ -165,3 +166,22 @@ def test_flat_double_sequences_encode_from_arrays() -> None:
     with pytest.raises(ValueError, match='uavs'):
         codec_for(SystemState).encode(Fast(uavs=np.zeros((2, 18))))
     assert BodyState  # the element type the rows stand for
+
+
+def test_shapes_and_byte_inputs_are_checked() -> None:
+    from cable_transport_msgs.msg import TensionVector
+    from sensor_msgs.msg import CompressedImage
+    from std_msgs.msg import ByteMultiArray
+
+    Fast = fast_class(TensionVector)
+    with pytest.raises(ValueError, match='cable_direction'):  # (3, 3) would send 3 of 9 values
+        codec_for(TensionVector).encode(Fast(cable_direction=np.zeros((3, 3))))
+    img = fast_class(CompressedImage)(format='png', data=b'\x01\x02\x03')
+    assert list(deserialize_message(codec_for(CompressedImage).encode(img), CompressedImage).data) == [1, 2, 3]
+    # a byte[] count running past the end of the data is malformed, not a huge list
+    wire = bytearray(codec_for(ByteMultiArray).encode(ByteMultiArray(data=[b'a', b'b'])))
+    n_at = len(wire) - 4 - 2  # exact length here: the count is just before the 2 bytes
+    assert wire[n_at:n_at + 4] == (2).to_bytes(4, 'little')
+    wire[n_at:n_at + 4] = (50_000_000).to_bytes(4, 'little')
+    with pytest.raises(ValueError, match='ByteMultiArray'):
+        codec_for(ByteMultiArray).decode(bytes(wire))
