@@ -4,10 +4,9 @@ Why: on this 2-core machine the node graph's cost is in rclpy, not in the math. 
 a two-process ping-pong of a small message (``bench/bench_executor.py``), rclpy's
 ``SingleThreadedExecutor`` spends about 455 us of CPU per received-and-answered message,
 this executor about 234 us (``bench/results/executor.json``). The standard executor rebuilds
-its entity lists through Python
-generators, builds a new ``WaitSet`` on every wait, wraps every callback in a ``Task``
-coroutine and triggers its own guard condition after every take (a second wake-up per
-message). This one keeps one wait set, re-arms it with the same handles, takes every ready
+its entity lists through Python generators, builds a new ``WaitSet`` on every wait, wraps
+every callback in a ``Task`` coroutine and triggers its own guard condition after every take
+(a second wake-up per message). This one keeps one wait set, re-arms it with the same handles, takes every ready
 entity in one pass (a ready subscription is drained: all its queued messages, in order) and
 calls the callbacks directly.
 
