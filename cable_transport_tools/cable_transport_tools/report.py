@@ -94,7 +94,7 @@ def latencies_ms(run: RunLog) -> Array:
     """State -> last command latency per complete tick [ms]: as the simulator measured it
     (``/sim/applied_commands``) or, without that topic, from the recorder's receive times."""
     measured = [v for v in run.latency_s.values() if v >= 0.0]
-    if measured:  # real-time runs have none (-1): fall back to receive times if recorded
+    if measured:  # none (-1) only if no tick completed: then receive times if recorded
         return 1e3 * np.array(measured)
     st = run.state_true
     if st is None or not run.command_log_ns:

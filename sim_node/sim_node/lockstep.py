@@ -8,6 +8,7 @@ every time is passed in).
   ``command_timeout_s`` [s, SIM time] after it arrived; then the UAV falls back to its safe
   default row (hover thrust, level attitude) and is reported stale.
 - :class:`RealtimeStats`: overruns and missed ticks of a wall-clock paced loop.
+- :class:`LatencyTracker`: state -> last command latency when commands lag the clock.
 """
 from __future__ import annotations
 
@@ -134,3 +135,39 @@ class RealtimeStats:
     def work_done(self, work_s: float) -> None:
         if work_s > self.period_s:
             self.overruns += 1
+
+
+class LatencyTracker:
+    """State -> last command latency in real-time mode, where commands for tick k arrive
+    while later ticks run: ``published(k, t)`` records when /sim/state k went out [s, wall];
+    ``arrived(k, uav_id, t)`` records a command computed from it; when all ``m`` UAVs have
+    answered tick k, ``take()`` returns ``t_last - t_published`` of the newest such tick once
+    (-1.0 when none completed since the last take). Only the newest ``keep`` ticks are kept.
+    """
+
+    def __init__(self, m: int, keep: int = 64) -> None:
+        self.m, self.keep = int(m), int(keep)
+        self._sent: dict[int, float] = {}
+        self._arrived: dict[int, set[int]] = {}
+        self._latest = -1.0
+
+    def published(self, tick: int, wall_s: float) -> None:
+        self._sent[int(tick)] = wall_s
+        while len(self._sent) > self.keep:
+            old = min(self._sent)
+            del self._sent[old]
+            self._arrived.pop(old, None)
+
+    def arrived(self, tick: int, uav_id: int, wall_s: float) -> None:
+        tick = int(tick)
+        if tick not in self._sent:
+            return
+        got = self._arrived.setdefault(tick, set())
+        got.add(int(uav_id))
+        if len(got) == self.m:
+            self._latest = wall_s - self._sent.pop(tick)
+            del self._arrived[tick]
+
+    def take(self) -> float:
+        out, self._latest = self._latest, -1.0
+        return out

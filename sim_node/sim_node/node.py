@@ -33,7 +33,7 @@ from visualization_msgs.msg import MarkerArray
 
 from . import conversions as conv
 from .diagnostics import RtfMeter, build_diagnostics, sim_values
-from .lockstep import CommandTable, LockstepGate, RealtimeStats
+from .lockstep import CommandTable, LatencyTracker, LockstepGate, RealtimeStats
 from .markers import build_markers
 from .params import declare_parameters
 from .qos import QOS_CLOCK, QOS_COMMAND, QOS_DIAGNOSTICS, QOS_MARKERS, QOS_STATE
@@ -61,6 +61,7 @@ class SimNode(Node):
         self.table = CommandTable(self.hover_rows, self._safe_row, self._param('command_timeout_s'))
         self.gate = LockstepGate(m, self._param('lockstep_timeout_s'))
         self.rt = RealtimeStats(c.control_period_s)
+        self.rt_latency = LatencyTracker(m)  # real-time mode: commands lag the clock
         G = len(self.team.ground)
         self.ground_wrench = np.zeros((G, 6)) if G else None
         self.tick = 0
@@ -120,7 +121,7 @@ class SimNode(Node):
         now = time.monotonic()
         if self.c.mode == 'realtime':
             self.rt.fired(now)
-            self._advance()
+            self._advance(latency_s=self.rt_latency.take())
             self.rt.work_done(time.monotonic() - now)
         elif self.gate.expired(now + TIMER_SLACK_S):
             self.gate.count_timeout()
@@ -144,8 +145,11 @@ class SimNode(Node):
             return
         self.table.accept(msg.uav_id, conv.row_from_command(msg), self.state.t)
         self.last_cmd[msg.uav_id] = msg
-        if self.c.mode == 'lockstep' and self.gate.arrive(msg.uav_id, msg.tick):
-            self._advance(latency_s=time.monotonic() - self._t_state_pub)
+        if self.c.mode == 'lockstep':
+            if self.gate.arrive(msg.uav_id, msg.tick):
+                self._advance(latency_s=time.monotonic() - self._t_state_pub)
+        else:
+            self.rt_latency.arrived(msg.tick, msg.uav_id, time.monotonic())
 
     def _on_undecodable(self, why: str) -> None:
         self.rejected[conv.REJECT_MALFORMED] += 1
@@ -161,7 +165,8 @@ class SimNode(Node):
 
     def _advance(self, latency_s: float = -1.0) -> None:
         """Apply the commands of the open tick for one control period; ``latency_s`` [s, wall]:
-        state -> last command of the tick (-1 after a timeout or in real-time mode)."""
+        state -> last command of the tick (-1 after a timeout); in real-time mode, of the newest
+        tick whose commands all arrived since the last advance (-1 if none)."""
         if self.finished.done():
             return
         self.gate.close()
@@ -207,6 +212,7 @@ class SimNode(Node):
             self.finished.set_result(True)
             return
         self._t_state_pub = t_sent
+        self.rt_latency.published(k, t_sent)
         self.gate.open(k, self._t_state_pub)
         if self.c.mode == 'lockstep':
             self.timer.reset()

@@ -83,3 +83,27 @@ def test_realtime_stats_count_overruns_and_missed_ticks():
     rt.work_done(0.005)
     rt.work_done(0.02)
     assert rt.overruns == 1
+
+
+def test_latency_tracker_reports_the_newest_complete_tick_once():
+    from sim_node.lockstep import LatencyTracker
+
+    lt = LatencyTracker(m=2, keep=3)
+    assert lt.take() == -1.0
+    lt.published(0, 10.0)
+    lt.published(1, 10.01)
+    lt.arrived(0, 0, 10.004)
+    lt.arrived(0, 0, 10.005)  # the same UAV twice does not complete the tick
+    assert lt.take() == -1.0
+    lt.arrived(0, 1, 10.013)  # tick 0 complete while tick 1 runs
+    assert lt.take() == pytest.approx(0.013)
+    assert lt.take() == -1.0  # once
+    lt.arrived(7, 0, 10.02)  # never published: ignored
+    for k in range(2, 6):  # only the newest 3 ticks are kept
+        lt.published(k, 10.0 + 0.01 * k)
+    lt.arrived(1, 0, 10.1)
+    lt.arrived(1, 1, 10.1)
+    assert lt.take() == -1.0  # tick 1 was forgotten
+    lt.arrived(5, 1, 10.06)
+    lt.arrived(5, 0, 10.07)
+    assert lt.take() == pytest.approx(0.02)
