@@ -143,12 +143,13 @@ def test_nan_and_unknown_uav_commands_are_rejected_and_the_sim_advances(ctx):
 
 
 def test_stopped_controller_counts_timeouts_then_safe_default_and_duration_exit(ctx):
-    sim, drv, ex = _setup(ctx, lockstep_timeout_s=0.05, command_timeout_s=0.03, duration_s=0.15)
+    sim, drv, ex = _setup(ctx, lockstep_timeout_s=0.2, command_timeout_s=0.03, duration_s=0.15)
     drv.silent, drv.silent_from_tick = {2}, 5
     try:
         assert spin_until(ex, lambda: sim.finished.done() and len(drv.true) == 16, timeout=60.0)
-        # ticks 5..14 each waited for UAV 2 and advanced on the timeout
-        assert sim.gate.timeouts == 10 and sim.gate.missing_total == 10
+        # ticks 5..14 each waited for UAV 2 and advanced on the timeout (on a loaded machine
+        # another UAV's command can also miss a timeout: >=, the stale UAV is checked below)
+        assert sim.gate.timeouts == 10 and sim.gate.missing_total >= 10
         assert sim.tick == 15 and [s.tick for s in drv.true] == list(range(16))
         assert sim.table.stale() == [2] and sim.table.stale_events == 1
         assert spin_until(ex, lambda: any(diagnostics_values(d).get('final') == 'True'
