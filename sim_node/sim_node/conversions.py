@@ -33,7 +33,6 @@ BodyState = fast_class(_ct.BodyState)
 SystemState = fast_class(_ct.SystemState)
 UavCommandArray = fast_class(_ct.UavCommandArray)
 FastUavCommand = fast_class(_ct.UavCommand)
-Point = fast_class(_geo.Point)
 Quaternion = fast_class(_geo.Quaternion)
 Vector3 = fast_class(_geo.Vector3)
 FastTime = fast_class(_builtin.Time)
@@ -105,21 +104,6 @@ def seconds_from_stamp(stamp: Time) -> float:
 
 
 # ------------------------------------------------------------------------------- state
-def body_state(p_W: Array, R_WB: Array, v_W: Array, omega_W: Array,
-               acc_W: Array | None = None, alpha_W: Array | None = None) -> BodyState:
-    """One BodyState: position [m], R_WB, velocity [m/s], angular velocity [rad/s, WORLD]."""
-    msg = BodyState()
-    msg.pose.position = Point(x=float(p_W[0]), y=float(p_W[1]), z=float(p_W[2]))
-    msg.pose.orientation = rot_to_msg(R_WB)
-    msg.twist.linear = _vec3(v_W)
-    msg.twist.angular = _vec3(omega_W)
-    if acc_W is not None:
-        msg.accel.linear = _vec3(acc_W)
-    if alpha_W is not None:
-        msg.accel.angular = _vec3(alpha_W)
-    return msg
-
-
 def body_rows(p_W: Array, R_WB: Array, v_W: Array, omega_W: Array) -> Array:
     """BodyState rows (n, 19) in message field order (position, orientation x y z w, twist
     linear, angular [WORLD], accel = 0) of n bodies: p_W (n, 3), R_WB (n, 3, 3), v_W, omega_W

@@ -17,8 +17,9 @@ import geometry_msgs.msg as _geo
 import std_msgs.msg as _std
 import visualization_msgs.msg as _viz
 from builtin_interfaces.msg import Time
-from cable_transport.geometry import rot_to_quat
 from cable_transport_ros.cdr import fast_class
+
+from .conversions import rot_to_msg
 
 # Built as light objects (cable_transport_ros.cdr; ``.to_msg()`` converts), published through
 # FastPublisher: a MarkerArray of the generated classes took ~4 ms to build and 1.2 ms to
@@ -30,13 +31,6 @@ ColorRGBA = fast_class(_std.ColorRGBA)
 Marker = fast_class(_viz.Marker)
 MarkerArray = fast_class(_viz.MarkerArray)
 MarkerMsg = _viz.Marker
-
-
-
-def rot_to_msg(R: NDArray[np.float64]) -> Quaternion:
-    """Rotation matrix (3, 3) -> geometry_msgs/Quaternion (x, y, z, w)."""
-    w, x, y, z = rot_to_quat(np.asarray(R, dtype=float))
-    return Quaternion(x=float(x), y=float(y), z=float(z), w=float(w))
 
 Array = NDArray[np.float64]
 
