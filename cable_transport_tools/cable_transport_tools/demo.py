@@ -84,7 +84,10 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                  wall_timeout_s: float | None = None, quiet: bool = False,
                  record_per_uav_topics: bool = False) -> dict:
     """Run one scenario end to end; returns the summary (also written next to the MCAP)."""
-    duration = duration_s if duration_s is not None else sc.duration_s
+    # a float: sim_node declares duration_s as a double and refuses an integer
+    duration = float(duration_s if duration_s is not None else sc.duration_s)
+    if not duration > 0.0:
+        raise ConfigError("duration_s", f"must be > 0 [s], got {duration_s!r}")
     runs_dir.mkdir(parents=True, exist_ok=True)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     mcap_path = runs_dir / f"{stamp}-{sc.name}.mcap"

@@ -168,10 +168,10 @@ def load_run(path: str | Path) -> RunLog:
         ref_a=np.array([twist6(r[1].accel) for r in ref]).reshape(-1, 6),
         ten_tick=np.array([r[0] for r in ten_ok], dtype=np.int64),
         ten_t=np.array([r[1] for r in ten_ok]),
-        tension=np.array([list(r[2].tension) for r in ten_ok]).reshape(-1, m_cables),
+        tension=np.array([list(r[2].tension) for r in ten_ok]).reshape(len(ten_ok), m_cables),
         tension_baseline=np.array(
             [list(r[2].tension_baseline) or [np.nan] * m_cables for r in ten_ok]
-        ).reshape(-1, m_cables),
+        ).reshape(len(ten_ok), m_cables),
         t_min=np.array(list(ten_ok[0][2].t_min)) if ten_ok else np.zeros(0),
         t_max=np.array(list(ten_ok[0][2].t_max)) if ten_ok else np.zeros(0),
         ten_status=np.array([int(r[2].status) for r in ten_ok], dtype=np.int64),

@@ -164,6 +164,6 @@ def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | N
         out.append(("joy_player", args("joy_player", [], {"use_sim_time": True,
                                                            "script": str(sc.joy_script)})))
     sim_params = {"mode": mode or sc.mode, "control_rate_hz": sc.control_rate_hz,
-                  "duration_s": duration_s if duration_s is not None else sc.duration_s}
+                  "duration_s": float(duration_s if duration_s is not None else sc.duration_s)}
     out.append(("sim_node", args("sim_node", _files(cfg, "sim.yaml"), sim_params)))
     return out

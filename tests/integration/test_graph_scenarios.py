@@ -137,3 +137,18 @@ def test_composed_controllers_run_the_same_graph(tmp_path: Path) -> None:
     assert s["processes"] < 8
     assert s["ticks_outside_bounds"] == 0
     assert s["max_pos_err_m"] <= 5e-3
+
+
+def test_run_duration_is_checked_and_taken_as_float(tmp_path: Path) -> None:
+    """An integer duration reaches sim_node as a double (it refused an int and crashed the
+    run); a non-positive one is a configuration error naming the field, before any process."""
+    from cable_transport.errors import ConfigError
+    from cable_transport_tools.scenario import node_commands
+
+    sc = load_scenario("B_pilot")
+    sim = dict(node_commands(sc, duration_s=3))["sim_node"]
+    assert any(a == "duration_s:=3.0" for a in sim), sim
+    for bad in (0, -1.0, float("nan")):
+        with pytest.raises(ConfigError, match="duration_s"):
+            run_scenario(sc, tmp_path, duration_s=bad)
+    assert not any(tmp_path.iterdir())

@@ -182,3 +182,16 @@ def test_metadata_values_round_trip_losslessly() -> None:
     values = {'s': 'x', 'quoted': '"1"', 'n': 1, 'f': 0.1, 'l': [1, 'a'], 'd': {'k': None}}
     assert mcap_io.decode_metadata(mcap_io.encode_metadata(values)) == values
     assert mcap_io.decode_metadata({'raw': 'plain text'}) == {'raw': 'plain text'}
+
+
+def test_report_of_a_run_without_controller_output(tmp_path) -> None:
+    """A run whose controllers never published (e.g. sim_node crashed at start-up) still gets
+    a summary: the figures it cannot compute are None, not a reshape error."""
+    from cable_transport_tools.report import report
+
+    path = tmp_path / 'empty.mcap'
+    _write_states(path, 5).close()
+    s = report(path, figures=False)
+    assert s['tension_min_N'] is None and s['max_pos_err_m'] is None
+    assert s['latency_ms'] == {'median': None, 'p99': None}
+    assert (tmp_path / 'empty.summary.json').is_file()
