@@ -109,6 +109,35 @@ def rot_to_quat(R: Array) -> Array:
     return q / np.linalg.norm(q)
 
 
+def rot_rows_to_quat(r00: float, r01: float, r02: float, r10: float, r11: float, r12: float,
+                     r20: float, r21: float, r22: float) -> tuple[float, float, float, float]:
+    """:func:`rot_to_quat` on plain floats (the matrix row by row) -> (w, x, y, z), w >= 0:
+    the same branches, for a caller that has no matrix (a controller's hot path)."""
+    tr = r00 + r11 + r22
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        w, x, y, z = 0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s
+    elif r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        w, x, y, z = (r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s
+    elif r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        w, x, y, z = (r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        w, x, y, z = (r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0.0:
+        n = -n
+    return w / n, x / n, y / n, z / n
+
+
+def quat_z_axis(w: float, x: float, y: float, z: float) -> tuple[float, float, float]:
+    """Third column of :func:`quat_to_rot` (the body z axis in the parent frame) on floats."""
+    n2 = w * w + x * x + y * y + z * z
+    return 2.0 * (x * z + y * w) / n2, 2.0 * (y * z - x * w) / n2, 1.0 - 2.0 * (x * x + y * y) / n2
+
+
 def rots_to_quats(R: Array) -> Array:
     """:func:`rot_to_quat` of a stack of rotations R (n, 3, 3) -> (n, 4) [w, x, y, z], w >= 0,
     vectorised. Shepperd's method: row k of the symmetric matrix

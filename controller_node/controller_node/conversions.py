@@ -422,6 +422,15 @@ def uav_command_attitude_msg(uav_id: int, cmd: ThrustAttitude, header: Header, t
                       angular_velocity=vector3_msg(cmd.omega_d_B), torque=vector3_msg((0.0, 0.0, 0.0)))
 
 
+def uav_command_attitude_floats(uav_id: int, thrust: float, q_wxyz: Sequence[float], header: Header,
+                                tick: int) -> UavCommand:
+    """:func:`uav_command_attitude_msg` from floats: thrust [N], R_d as (w, x, y, z), omega_d = 0
+    (what eq. (27) without jerk feed-forward gives)."""
+    w, x, y, z = q_wxyz
+    return UavCommand(header=header, tick=int(tick), uav_id=int(uav_id), mode=_ct.UavCommand.ATTITUDE,
+                      thrust=float(thrust), attitude=Quaternion(x=x, y=y, z=z, w=w))
+
+
 def uav_command_torque_msg(uav_id: int, cmd: ThrustAttitude, torque_B: Sequence[float], header: Header,
                            tick: int) -> UavCommand:
     """TORQUE mode: thrust [N] + body torque [N m]; R_d/omega_d are filled for the record."""

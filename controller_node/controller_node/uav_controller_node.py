@@ -25,8 +25,11 @@ from dataclasses import replace
 from typing import Any, Optional
 
 import numpy as np
-from cable_transport.control.uav import AnchorSetpoint, UavState, attitude_control, position_control
-from cable_transport.geometry import rot_to_rpy
+import math
+
+from cable_transport.control.uav import (AnchorSetpoint, UavState, attitude_control, position_control,
+                                         position_control_floats)
+from cable_transport.geometry import quat_z_axis, rot_rows_to_quat, rot_to_rpy
 from cable_transport_msgs.msg import AnchorReference, SystemState, UavCommand
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
@@ -69,6 +72,7 @@ class UavControllerNode(Node):
         self._from_setpoint = p['state_source'] == 'setpoint'
         self._mode = p['vehicle_mode']
         self._gains = replace(g, **{k: np.array(p[k]) for k in ('k1', 'k2', 'kp_att', 'kd_att')})
+        self._k12 = (self._gains.k1.tolist(), self._gains.k2.tolist())  # the float path's copy
         self._timeout = float(p['setpoint_timeout_s'])
         self._state_wd = WallWatchdog(p['state_timeout_s'])
         self._sp_stamp: Optional[float] = None
@@ -94,6 +98,7 @@ class UavControllerNode(Node):
         gains = {k: np.array(v) for k, v in changed.items() if k in ('k1', 'k2', 'kp_att', 'kd_att')}
         if gains:
             self._gains = replace(self._gains, **gains)
+            self._k12 = (self._gains.k1.tolist(), self._gains.k2.tolist())
 
     def _count_timeout(self) -> None:
         self.health.counters.timeouts += 1
@@ -116,6 +121,9 @@ class UavControllerNode(Node):
         self._sp_stamp = cv.stamp_to_s(msg.header.stamp)
         if self._from_setpoint:
             self._state_wd.feed()
+            if self._mode == 'attitude':
+                self._command_floats(msg)
+                return
             self._command(cv.uav_state_from_body(msg.uav_state), cv.anchor_setpoint_from_msg(msg),
                           cv.copy_header(msg.header), msg.tick)
             return
@@ -171,6 +179,25 @@ class UavControllerNode(Node):
             self.health.reject('invalid', 'computed command (non-finite)')
             return
         self._pub.publish(out)
+        self.health.counters.published += 1
+
+    def _command_floats(self, msg: AnchorReference) -> None:
+        """:meth:`_command` in attitude mode from an anchor reference carrying the UAV's state,
+        on plain floats (the same arithmetic as position_control, tested equal): no rotation
+        matrix, no numpy; attitude mode needs only the body z axis of the measured attitude."""
+        b = msg.uav_state
+        p, q, v = b.pose.position, b.pose.orientation, b.twist.linear
+        sp_p, sp_v, sp_a, n = msg.position, msg.velocity, msg.acceleration, msg.cable_direction
+        uav = self.uav
+        thrust, R = position_control_floats(
+            uav.mass, *self._k12, (p.x, p.y, p.z), (v.x, v.y, v.z), quat_z_axis(q.w, q.x, q.y, q.z),
+            (sp_p.x, sp_p.y, sp_p.z), (sp_v.x, sp_v.y, sp_v.z), (sp_a.x, sp_a.y, sp_a.z),
+            (n.x, n.y, n.z), msg.tension, 0.0, self.team.gravity, uav.thrust_min, uav.thrust_max)
+        q_d = rot_rows_to_quat(*R)
+        if not (math.isfinite(thrust) and all(map(math.isfinite, q_d))):
+            self.health.reject('invalid', 'computed command (non-finite)')
+            return
+        self._pub.publish(cv.uav_command_attitude_floats(self.uav_id, thrust, q_d, msg.header, msg.tick))
         self.health.counters.published += 1
 
     def _status(self) -> tuple[int, str]:

@@ -290,6 +290,32 @@ def test_uav_controller_state_from_setpoint(h: Harness):
     pa.publish(_anchor_ref(i, 2, 0.02))
     assert h.until(lambda: len(out) >= 2)
     assert [c.tick for c in out] == [0, 2] and node.health.counters.rejected_nonfinite == 1
+    # off hover (random state, attitude, setpoint, tension): the node's float path gives what
+    # the core's position_control (27) gives for the same converted inputs
+    from cable_transport.control.uav import position_control
+    from cable_transport.geometry import rot_to_quat, so3_exp
+
+    rng = np.random.default_rng(7)
+    refs = []
+    for k in range(3, 9):
+        ref = _anchor_ref(i, k, 0.01 * k)
+        ref.uav_state = cv.body_to_msg(rng.normal(size=3), so3_exp(rng.normal(size=3)), rng.normal(size=3),
+                                       rng.normal(size=3))
+        ref.position, ref.velocity = cv.point_msg(rng.normal(size=3)), cv.vector3_msg(rng.normal(size=3))
+        ref.acceleration = cv.vector3_msg(rng.normal(size=3))
+        n = rng.normal(size=3)
+        ref.cable_direction, ref.tension = cv.vector3_msg(n / np.linalg.norm(n)), float(rng.uniform(0.5, 10))
+        refs.append(ref)
+        pa.publish(ref)
+    assert h.until(lambda: len(out) >= 2 + len(refs))
+    for ref, cmd in zip(refs, out[2:]):
+        want = position_control(TEAM.uavs[i], TEAM.gains, cv.uav_state_from_body(ref.uav_state),
+                                cv.anchor_setpoint_from_msg(ref), G)
+        q = cmd.attitude
+        assert cmd.tick == ref.tick and cmd.mode == UavCommand.ATTITUDE
+        assert cmd.thrust == pytest.approx(want.thrust, rel=1e-12, abs=1e-12)
+        assert np.allclose([q.w, q.x, q.y, q.z], rot_to_quat(want.R_d), atol=1e-12)
+        assert cv.vec(cmd.angular_velocity).tolist() == [0.0, 0.0, 0.0]
 
 
 @pytest.mark.parametrize('mode', ['attitude', 'torque'])

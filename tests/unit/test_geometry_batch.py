@@ -1,9 +1,11 @@
-"""The vectorised rotation helpers equal their one-at-a-time versions (random, seeded)."""
+"""The vectorised and the plain-float rotation helpers equal their one-at-a-time numpy
+versions (random, seeded)."""
 from __future__ import annotations
 
 import numpy as np
 
-from cable_transport.geometry import rot_to_quat, rots_to_quats, so3_exp, so3_exp_rows
+from cable_transport.geometry import (quat_to_rot, quat_z_axis, rot_rows_to_quat, rot_to_quat,
+                                     rots_to_quats, so3_exp, so3_exp_rows)
 
 
 def _rotations(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -19,6 +21,17 @@ def test_rots_to_quats_matches_rot_to_quat() -> None:
     for Ri, qi in zip(R, q):
         assert np.allclose(qi, rot_to_quat(Ri), atol=1e-12)
     assert np.all(q[:, 0] >= 0.0) and np.allclose(np.linalg.norm(q, axis=1), 1.0)
+
+
+def test_float_rotation_helpers_match_numpy() -> None:
+    """rot_rows_to_quat = rot_to_quat (every Shepperd branch, w >= 0); quat_z_axis = the third
+    column of quat_to_rot, also for a quaternion that is not of unit norm."""
+    rng = np.random.default_rng(12)
+    for R in _rotations(rng, 400):
+        q = rot_rows_to_quat(*R.reshape(-1).tolist())
+        assert np.allclose(q, rot_to_quat(R), atol=1e-12) and q[0] >= 0.0
+        scaled = np.asarray(q) * rng.uniform(0.5, 2.0)
+        assert np.allclose(quat_z_axis(*scaled.tolist()), quat_to_rot(scaled)[:, 2], atol=1e-12)
 
 
 def test_so3_exp_rows_matches_so3_exp() -> None:

@@ -35,7 +35,7 @@ dynamics ``e_ddot + kd e_dot + kp e = 0`` about a fixed axis, locally for any ax
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Sequence
 
 import math
 
@@ -158,16 +158,23 @@ def position_control_batch(
     return thrust, R_d, np.einsum("mji,mj->mi", R_d, w_W)
 
 
-def _position_control_floats(uav: Uav, k1: list, k2: list, state: UavState, sp: AnchorSetpoint,
-                             gravity: float) -> ThrustAttitude:
-    """One row of :func:`position_control_batch` (no feed-forward of jerk / yaw rate)."""
-    ax, ay, az = np.asarray(state.a_W, dtype=float).tolist()
-    vx, vy, vz = np.asarray(state.v_W, dtype=float).tolist()
-    dx, dy, dz = np.asarray(sp.a_W, dtype=float).tolist()
-    ux, uy, uz = np.asarray(sp.v_W, dtype=float).tolist()
-    cx, cy_, cz = np.asarray(sp.acc_W, dtype=float).tolist()
-    nx, ny, nz = np.asarray(sp.n_W, dtype=float).tolist()
-    m, t = float(uav.mass), float(sp.tension)
+def position_control_floats(mass: float, k1: Sequence[float], k2: Sequence[float],
+                            a_W: Sequence[float], v_W: Sequence[float], e3_W: Sequence[float],
+                            a_d_W: Sequence[float], v_d_W: Sequence[float], acc_d_W: Sequence[float],
+                            n_W: Sequence[float], tension: float, yaw: float, gravity: float,
+                            thrust_min: float, thrust_max: float) -> tuple[float, tuple[float, ...]]:
+    """One row of :func:`position_control_batch` (no feed-forward of jerk / yaw rate) on plain
+    floats: anchor position/velocity ``a_W, v_W`` [m, m/s], the body z axis ``e3_W`` (third
+    column of R_WB), the setpoint, cable direction ``n_W`` and desired tension [N].
+
+    Returns ``(thrust [N], R_d)`` with R_d row by row as 9 floats (columns b1, b2, b3)."""
+    ax, ay, az = a_W
+    vx, vy, vz = v_W
+    dx, dy, dz = a_d_W
+    ux, uy, uz = v_d_W
+    cx, cy_, cz = acc_d_W
+    nx, ny, nz = n_W
+    m, t = float(mass), float(tension)
     Fx = m * (k1[0] * (ux - vx) + cx + k2[0] * (dx - ax)) + nx * t
     Fy = m * (k1[1] * (uy - vy) + cy_ + k2[1] * (dy - ay)) + ny * t
     Fz = m * (k1[2] * (uz - vz) + cz + k2[2] * (dz - az) + gravity) + nz * t
@@ -176,7 +183,7 @@ def _position_control_floats(uav: Uav, k1: list, k2: list, state: UavState, sp: 
         b3x, b3y, b3z = 0.0, 0.0, 1.0
     else:
         b3x, b3y, b3z = Fx / nF, Fy / nF, Fz / nF
-    cy, sy = math.cos(sp.yaw), math.sin(sp.yaw)
+    cy, sy = math.cos(yaw), math.sin(yaw)
     d = b3x * cy + b3y * sy
     b1x, b1y, b1z = cy - d * b3x, sy - d * b3y, -d * b3z
     b2n = math.sqrt(b1x * b1x + b1y * b1y + b1z * b1z)
@@ -187,10 +194,19 @@ def _position_control_floats(uav: Uav, k1: list, k2: list, state: UavState, sp: 
     elif b2n > 1e-12:
         b1x, b1y, b1z = b1x / b2n, b1y / b2n, b1z / b2n
     b2x, b2y, b2z = b3y * b1z - b3z * b1y, b3z * b1x - b3x * b1z, b3x * b1y - b3y * b1x
-    R_d = np.array([[b1x, b2x, b3x], [b1y, b2y, b3y], [b1z, b2z, b3z]])
-    e3 = np.asarray(state.R_WB, dtype=float)[:, 2].tolist()
-    thrust = min(max(Fx * e3[0] + Fy * e3[1] + Fz * e3[2], float(uav.thrust_min)), float(uav.thrust_max))
-    return ThrustAttitude(thrust=thrust, R_d=R_d, omega_d_B=np.zeros(3))
+    thrust = min(max(Fx * e3_W[0] + Fy * e3_W[1] + Fz * e3_W[2], float(thrust_min)), float(thrust_max))
+    return thrust, (b1x, b2x, b3x, b1y, b2y, b3y, b1z, b2z, b3z)
+
+
+def _position_control_floats(uav: Uav, k1: list, k2: list, state: UavState, sp: AnchorSetpoint,
+                             gravity: float) -> ThrustAttitude:
+    """:func:`position_control_floats` on core types."""
+    f = lambda a: np.asarray(a, dtype=float).tolist()  # noqa: E731
+    thrust, rows = position_control_floats(
+        uav.mass, k1, k2, f(state.a_W), f(state.v_W), f(np.asarray(state.R_WB, dtype=float)[:, 2]),
+        f(sp.a_W), f(sp.v_W), f(sp.acc_W), f(sp.n_W), sp.tension, sp.yaw, gravity,
+        uav.thrust_min, uav.thrust_max)
+    return ThrustAttitude(thrust=thrust, R_d=np.array(rows).reshape(3, 3), omega_d_B=np.zeros(3))
 
 
 def so3_log_batch(E: Array) -> Array:
@@ -283,6 +299,6 @@ def thrust_torque_control(
 
 
 __all__ = [
-    "UavState", "AnchorSetpoint", "ThrustAttitude", "position_control", "attitude_control",
+    "UavState", "AnchorSetpoint", "ThrustAttitude", "position_control", "position_control_floats", "attitude_control",
     "thrust_torque_control", "position_control_batch", "attitude_control_batch", "so3_log_batch",
 ]
