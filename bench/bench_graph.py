@@ -6,12 +6,15 @@ Runs scenario B (the scripted pilot, every node a real process over FastDDS, rec
 - ``composed``: the controllers composed into one process (like ROS 2 components; 5 processes),
 in lockstep (RTF = how much faster than real time the loop closes) and, per rate, once in
 real-time mode (missed ticks = the loop could not hold the rate). The figures come from each
-run's summary (the recorded MCAP read back with mcap-ros2-support).
+run's summary (the recorded MCAP read back with mcap-ros2-support). Right before each
+real-time run, ``bench_jitter.paced_loop`` measures the machine's floor at that rate: the
+missed ticks of an empty loop with nothing of ours running (``floor_missed_tick_fraction``);
+the graph cannot do better than that.
 
 Writes ``bench/results/graph.json``:
 ``{"lockstep": {"separate": {"100": {"rtf":.., "latency_ms": {"median":.., "p99":..},
 "processes":..}, ...}, "composed": {...}}, "realtime": {...same with "missed_tick_fraction"},
-"sim_seconds":.., "machine": {...}}``.
+"floor_missed_tick_fraction", "floor_late_ms"}, ...}, "sim_seconds":.., "machine": {...}}``.
 """
 
 from __future__ import annotations
@@ -33,6 +36,13 @@ RESULTS = HERE / "results" / "graph.json"
 def _one(sc, rate: float, composed: bool, mode: str, seconds: float, domain: int) -> dict:
     from cable_transport_tools.demo import run_scenario
 
+    floor = None
+    if mode == "realtime":
+        sys.path.insert(0, str(HERE))
+        from bench_jitter import paced_loop
+
+        floor = paced_loop(rate, seconds)
+
     scr = replace(sc, control_rate_hz=rate)
     with tempfile.TemporaryDirectory() as d:
         s = run_scenario(scr, Path(d), duration_s=seconds, composed=composed, mode=mode,
@@ -47,6 +57,8 @@ def _one(sc, rate: float, composed: bool, mode: str, seconds: float, domain: int
         out["missed_ticks"] = missed
         out["missed_tick_fraction"] = missed / (ticks + missed)
         out["overruns"] = int(diag.get("realtime_overruns", 0))
+        out["floor_missed_tick_fraction"] = floor["missed_tick_fraction"]
+        out["floor_late_ms"] = floor["late_ms"]
     return out
 
 
@@ -72,8 +84,8 @@ def main(argv: list[str] | None = None) -> int:
                 t0 = time.monotonic()
                 r = _one(sc, rate, deployment == "composed", mode, args.seconds, domain)
                 result[mode][deployment][str(int(rate))] = r
-                extra = (f", missed {100 * r['missed_tick_fraction']:.1f} % of ticks"
-                         if mode == "realtime" else "")
+                extra = (f", missed {100 * r['missed_tick_fraction']:.1f} % of ticks (empty loop "
+                         f"{100 * r['floor_missed_tick_fraction']:.1f} %)" if mode == "realtime" else "")
                 print(f"   {mode:8s} {deployment:8s} {rate:5.0f} Hz: rtf {r['rtf']:.2f}, "
                       f"latency median {r['latency_ms']['median']} ms{extra} "
                       f"({time.monotonic() - t0:.0f} s)", flush=True)
