@@ -167,7 +167,8 @@ def rots_to_quats(R: Array) -> Array:
 
 def so3_exp_rows(phi: Array) -> Array:
     """:func:`so3_exp` of every row of phi (n, 3) [rad] -> (n, 3, 3), vectorised (the same
-    second-order Taylor expansion below 1e-8 rad)."""
+    second-order Taylor expansion below 1e-8 rad). Rodrigues with [phi]x^2 = phi phi^T - th^2 I:
+    R = (1 - b th^2) I + a [phi]x + b phi phi^T, a = sin(th)/th, b = (1 - cos(th))/th^2."""
     phi = np.asarray(phi, dtype=float).reshape(-1, 3)
     th2 = np.einsum('ij,ij->i', phi, phi)
     th = np.sqrt(th2)
@@ -175,10 +176,19 @@ def so3_exp_rows(phi: Array) -> Array:
     safe = np.where(small, 1.0, th)
     a = np.where(small, 1.0, np.sin(safe) / safe)
     b = np.where(small, 0.5, (1.0 - np.cos(safe)) / (safe * safe))
-    K = np.zeros((len(phi), 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -phi[:, 2], phi[:, 1], -phi[:, 0]
-    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = phi[:, 2], -phi[:, 1], phi[:, 0]
-    return np.eye(3) + a[:, None, None] * K + b[:, None, None] * (K @ K)
+    R = b[:, None, None] * (phi[:, :, None] * phi[:, None, :])
+    c = 1.0 - b * th2
+    ax, ay, az = a * phi[:, 0], a * phi[:, 1], a * phi[:, 2]
+    R[:, 0, 0] += c
+    R[:, 1, 1] += c
+    R[:, 2, 2] += c
+    R[:, 0, 1] -= az
+    R[:, 1, 0] += az
+    R[:, 0, 2] += ay
+    R[:, 2, 0] -= ay
+    R[:, 1, 2] -= ax
+    R[:, 2, 1] += ax
+    return R
 
 
 def rpy_to_rot(nu: Array) -> Array:

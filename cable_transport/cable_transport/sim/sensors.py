@@ -12,11 +12,9 @@ from ..geometry import so3_exp_rows
 from .state import SimConfig, SimState
 
 
-def _rot_noise(R: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
-    if sigma == 0.0:
-        return np.array(R)
-    Rs = np.asarray(R, dtype=float).reshape(-1, 3, 3)
-    return (so3_exp_rows(sigma * rng.standard_normal((Rs.shape[0], 3))) @ Rs).reshape(np.shape(R))
+_VECTORS = (("p_W", "sigma_position"), ("a_W", "sigma_position"), ("v_W", "sigma_velocity"),
+            ("v_uav_W", "sigma_velocity"), ("omega_W", "sigma_rate"), ("omega_B", "sigma_rate"))
+_ROTATIONS = ("R_WL", "R_WB")
 
 
 def measure(state: SimState, cfg: SimConfig, rng: np.random.Generator) -> SimState:
@@ -25,21 +23,33 @@ def measure(state: SimState, cfg: SimConfig, rng: np.random.Generator) -> SimSta
     sigma_position [m] on p_W and a_W, sigma_velocity [m/s] on v_W and v_uav_W,
     sigma_attitude [rad] rotation-vector noise on R_WL and R_WB, sigma_rate [rad/s] on omega_W
     and omega_B. Motor states, taut flags and tensions are copied unchanged. Deterministic for
-    a seeded ``rng``; draws in a fixed order.
+    a seeded ``rng``: one draw of standard normals per call, laid out in the order above
+    (vectors, then one rotation vector per attitude), also for a sigma of zero; one
+    vectorised exponential for all attitudes.
     """
-    sp, sv, sa, sr = cfg.sigma_position, cfg.sigma_velocity, cfg.sigma_attitude, cfg.sigma_rate
-
-    def n(x: np.ndarray, s: float) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        return x + s * rng.standard_normal(x.shape) if s > 0.0 else np.array(x)
-
-    return replace(
-        state,
-        p_W=n(state.p_W, sp), a_W=n(state.a_W, sp),
-        v_W=n(state.v_W, sv), v_uav_W=n(state.v_uav_W, sv),
-        R_WL=_rot_noise(state.R_WL, sa, rng), R_WB=_rot_noise(state.R_WB, sa, rng),
-        omega_W=n(state.omega_W, sr), omega_B=n(state.omega_B, sr),
-    )
+    vecs = [np.asarray(getattr(state, f), dtype=float) for f, _ in _VECTORS]
+    rots = [np.asarray(getattr(state, f), dtype=float) for f in _ROTATIONS]
+    n_vec = sum(v.size for v in vecs)
+    n_rot = sum(r.size // 9 for r in rots)
+    z = rng.standard_normal(n_vec + 3 * n_rot)
+    out: dict[str, np.ndarray] = {}
+    o = 0
+    for (field, sigma_name), v in zip(_VECTORS, vecs):
+        s = float(getattr(cfg, sigma_name))
+        out[field] = v + s * z[o:o + v.size].reshape(v.shape) if s > 0.0 else v.copy()
+        o += v.size
+    sa = float(cfg.sigma_attitude)
+    if sa > 0.0:
+        E = so3_exp_rows(sa * z[o:].reshape(-1, 3))
+        Rs = E @ np.concatenate([r.reshape(-1, 3, 3) for r in rots])
+        k = 0
+        for field, r in zip(_ROTATIONS, rots):
+            n = r.size // 9
+            out[field] = Rs[k:k + n].reshape(r.shape)
+            k += n
+    else:
+        out.update({field: r.copy() for field, r in zip(_ROTATIONS, rots)})
+    return replace(state, **out)
 
 
 __all__ = ["measure"]
