@@ -37,7 +37,8 @@ def _env(domain_id: int | None) -> dict[str, str]:
 # Recorded through their per-tick bundles instead (/anchor_references, /sim/applied_commands):
 # 2m fewer deliveries per tick for the recorder and 2m fewer subscribers for the publishers.
 PER_UAV_TOPICS = ["/uav*/anchor_reference", "/uav*/command"]
-SIM_NICE_REALTIME = -10  # sim_node's niceness in real-time runs (see run_scenario)
+SIM_RT_PRIORITY = 10     # sim_node's SCHED_FIFO priority in real-time runs (see run_scenario)
+SIM_NICE_REALTIME = -10  # its niceness there when SCHED_FIFO is not permitted
 
 
 class _Progress:
@@ -110,7 +111,7 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         rec_params["exclude"] = PER_UAV_TOPICS
     rec_argv = [executable("ct_record"), *ros_args(rec_params)]
     progress = None
-    sim_nice = 0
+    sim_priority = ""
     t_start = time.monotonic()
     status = "completed"
     with NodeProcesses(env, log_dir) as procs:
@@ -123,9 +124,10 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                 if name == "sim_node" and meta["mode"] == "realtime":
                     # The simulator stands for the physical world: its wall-clock timer must
                     # not queue behind eight controllers that became runnable together.
-                    # Measured (4 x 10 s of B at 100 Hz, separate): 3.4-6.5 % missed ticks
-                    # with nice -10, 9.7-10.1 % without.
-                    sim_nice = SIM_NICE_REALTIME if raise_priority(p.pid, SIM_NICE_REALTIME) else 0
+                    # Measured (10 s of B at 100 Hz, separate, interleaved): missed ticks
+                    # 9.7-10.1 % at nice 0, 3.2-10.0 % at nice -10, 1.0-6.0 % with SCHED_FIFO
+                    # (an empty loop alone missed 1.1-2.4 % then: bench/bench_jitter.py).
+                    sim_priority = raise_priority(p.pid, SIM_RT_PRIORITY, SIM_NICE_REALTIME)
             progress = _Progress(env)
             last_print = 0.0
             tty = sys.stdout.isatty()
@@ -165,7 +167,8 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         raise RuntimeError(f"run {sc.name}: no recording was written ({status}); logs in {log_dir}")
     summary = report(mcap_path, figures=figures)
     summary["status"] = status
-    summary["sim_nice"] = sim_nice  # niceness given to sim_node (real-time mode, if permitted)
+    # what sim_node was given in real-time mode ("fifo:10", "nice:-10"; "" = nothing)
+    summary["sim_priority"] = sim_priority
     summary["wall_seconds_total"] = time.monotonic() - t_start
     summary_path = mcap_path.with_suffix("").with_name(mcap_path.stem + ".summary.json")
     text = json.dumps(summary, indent=2, sort_keys=True)

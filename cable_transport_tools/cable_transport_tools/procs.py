@@ -136,14 +136,36 @@ def _terminate(p: subprocess.Popen, timeout: float) -> None:
     _signal_group(p, signal.SIGKILL)
 
 
-def raise_priority(pid: int, nice: int = -10) -> bool:
-    """Give a process a larger CPU share (``setpriority``; needs root or CAP_SYS_NICE).
-    Returns False, changing nothing, when that is not permitted."""
+def _threads(pid: int) -> list[int]:
     try:
-        os.setpriority(os.PRIO_PROCESS, pid, nice)
+        return sorted(int(t) for t in os.listdir(f"/proc/{pid}/task"))
+    except OSError:
+        return [pid]
+
+
+def raise_priority(pid: int, rt_priority: int | None = 10, nice: int = -10) -> str:
+    """Let a process run ahead of the others on a busy machine.
+
+    First ``SCHED_FIFO`` at ``rt_priority`` (1..99; needs root or CAP_SYS_NICE and an rtprio
+    limit): a waking thread of it then preempts every ordinary thread at once. Else niceness
+    ``nice`` (``setpriority``): a larger share only. Applied to every thread the process has
+    now; the threads it starts later inherit it from their creator. Returns what was given,
+    ``"fifo:<priority>"`` or ``"nice:<n>"``, or ``""`` when neither was permitted.
+    """
+    tids = _threads(pid)
+    if rt_priority is not None:
+        try:
+            for tid in tids:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(int(rt_priority)))
+            return f"fifo:{int(rt_priority)}"
+        except (PermissionError, ProcessLookupError, OSError):
+            pass
+    try:
+        for tid in tids:
+            os.setpriority(os.PRIO_PROCESS, tid, nice)
     except (PermissionError, ProcessLookupError, OSError):
-        return False
-    return True
+        return ""
+    return f"nice:{nice}"
 
 
 def clean_shared_memory(env: Mapping[str, str] | None = None) -> None:

@@ -53,17 +53,20 @@ class SimNode(Node):
         hover = hover_inputs(self.team, self.state)
         self.hover_rows = conv.rows_from_inputs(hover)
         self.safe_thrust = [float(hover.thrust[i] * hover.R_d[i][2, 2]) for i in range(m)]
+        G = len(self.team.ground)
+        self.ground_wrench = np.zeros((G, 6)) if G else None
         # Load the compiled physics kernel now (numba's on-disk cache: ~1 s the first time),
-        # not inside the first tick: in real-time mode that stall counted as ~1 s of missed
-        # ticks. The result is discarded (advance is pure); measure() uses its own generator.
-        advance(self.team, c.sim, self.state, hover, c.steps_per_tick, None)
-        measure(self.state, c.sim, np.random.default_rng(0))
+        # not inside the first ticks: in real-time mode that stall counted as missed ticks.
+        # Twice: advance returns read-only arrays, another specialisation of the kernel (57 ms
+        # in the second tick before). The results are discarded (advance is pure); measure()
+        # uses its own generator.
+        warm, _ = advance(self.team, c.sim, self.state, hover, c.steps_per_tick, self.ground_wrench)
+        advance(self.team, c.sim, warm, hover, c.steps_per_tick, self.ground_wrench)
+        measure(warm, c.sim, np.random.default_rng(0))
         self.table = CommandTable(self.hover_rows, self._safe_row, self._param('command_timeout_s'))
         self.gate = LockstepGate(m, self._param('lockstep_timeout_s'))
         self.rt = RealtimeStats(c.control_period_s)
         self.rt_latency = LatencyTracker(m)  # real-time mode: commands lag the clock
-        G = len(self.team.ground)
-        self.ground_wrench = np.zeros((G, 6)) if G else None
         self.tick = 0
         self.tension = np.zeros(m) if self.state.tension is None else np.array(self.state.tension)
         self.taut, self.residual = np.array(self.state.taut, dtype=bool), np.zeros(m)

@@ -1,0 +1,58 @@
+"""cable_transport_tools.procs.raise_priority on a real child process: it reports what it gave,
+and that is what the kernel then has for every thread of the child, later ones included."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+
+from cable_transport_tools.procs import raise_priority
+
+# a child that starts a second thread after it has been given its priority, then sleeps
+CHILD = """
+import sys, threading, time
+sys.stdin.readline()
+threading.Thread(target=time.sleep, args=(30,), daemon=True).start()
+print('started', flush=True)
+time.sleep(30)
+"""
+
+
+def _threads(pid: int) -> list[int]:
+    return [int(t) for t in os.listdir(f'/proc/{pid}/task')]
+
+
+def test_raise_priority_reaches_every_thread() -> None:
+    p = subprocess.Popen([sys.executable, '-c', CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        given = raise_priority(p.pid, rt_priority=3, nice=-4)
+        p.stdin.write('\n')
+        p.stdin.flush()
+        assert p.stdout.readline().strip() == 'started'
+        deadline = time.monotonic() + 5
+        while len(_threads(p.pid)) < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        tids = _threads(p.pid)
+        assert len(tids) >= 2
+        if given == 'fifo:3':
+            assert all(os.sched_getscheduler(t) == os.SCHED_FIFO for t in tids)
+            assert all(os.sched_getparam(t).sched_priority == 3 for t in tids)
+        elif given == 'nice:-4':  # not permitted to use SCHED_FIFO here
+            assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in tids)
+            assert all(os.getpriority(os.PRIO_PROCESS, t) == -4 for t in tids)
+        else:  # nothing permitted: nothing changed
+            assert given == ''
+            assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in tids)
+        if os.geteuid() == 0:
+            assert given == 'fifo:3'
+    finally:
+        p.kill()
+        p.wait(5)
+
+
+def test_raise_priority_of_a_gone_process_is_nothing() -> None:
+    p = subprocess.Popen([sys.executable, '-c', 'pass'])
+    p.wait(10)
+    assert raise_priority(p.pid, rt_priority=3, nice=-4) == ''
+    assert raise_priority(p.pid, rt_priority=None, nice=-4) == ''
