@@ -37,8 +37,34 @@ def _env(domain_id: int | None) -> dict[str, str]:
 # Recorded through their per-tick bundles instead (/anchor_references, /sim/applied_commands):
 # 2m fewer deliveries per tick for the recorder and 2m fewer subscribers for the publishers.
 PER_UAV_TOPICS = ["/uav*/anchor_reference", "/uav*/command"]
-SIM_RT_PRIORITY = 10     # sim_node's SCHED_FIFO priority in real-time runs (see run_scenario)
-SIM_NICE_REALTIME = -10  # its niceness there when SCHED_FIFO is not permitted
+# Scheduling of the processes run_scenario starts (see _schedule). Measured on the 2-core
+# VM, scenario B at 100 Hz, every node its own process, interleaved runs:
+# - lockstep RTF 1.43-1.60 with the default policy, 1.79-2.45 with every process SCHED_FIFO
+#   (none lost a recorded message; teleop and joy_player kept their 50 Hz of sim time);
+# - real time, sim_node alone raised: missed ticks 9.7-10.1 % at nice 0, 3.2-10.0 % at
+#   nice -10, 1.0-6.0 % with SCHED_FIFO, while an empty loop missed 1.1-2.4 %
+#   (bench/bench_jitter.py: the machine's own floor).
+NODE_RT_PRIORITY = 5     # SCHED_FIFO priority of every node process and the recorder
+SIM_RT_OFFSET = 5        # sim_node runs this much above them: in real time it is the world
+SIM_NICE_REALTIME = -10  # sim_node's niceness in real time when SCHED_FIFO is not permitted
+
+
+def _schedule(name: str, pid: int, realtime: bool, rt_priority: int) -> str:
+    """Raise one started process (raise_priority's answer; "" = left at the default policy).
+
+    With ``rt_priority`` > 0 every process runs SCHED_FIFO when that is permitted (root or
+    CAP_SYS_NICE): a callback then runs to its end, and a woken node gets a free core at
+    once instead of queueing behind the one that woke it. sim_node runs ``SIM_RT_OFFSET``
+    above the others. Not permitted, or ``rt_priority`` 0: only sim_node is raised, in real
+    time, by niceness."""
+    is_sim = name == "sim_node"
+    if rt_priority > 0:
+        given = raise_priority(pid, rt_priority + (SIM_RT_OFFSET if is_sim else 0), nice=None)
+        if given:
+            return given
+    if is_sim and realtime:
+        return raise_priority(pid, None, SIM_NICE_REALTIME)
+    return ""
 
 
 class _Progress:
@@ -83,12 +109,17 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                  duration_s: float | None = None, mode: str | None = None,
                  domain_id: int | None = None, figures: bool = True,
                  wall_timeout_s: float | None = None, quiet: bool = False,
-                 record_per_uav_topics: bool = False) -> dict:
-    """Run one scenario end to end; returns the summary (also written next to the MCAP)."""
+                 record_per_uav_topics: bool = False,
+                 rt_priority: int = NODE_RT_PRIORITY) -> dict:
+    """Run one scenario end to end; returns the summary (also written next to the MCAP).
+    ``rt_priority``: SCHED_FIFO priority of the processes when permitted, 0 = default policy
+    (:func:`_schedule`)."""
     # a float: sim_node declares duration_s as a double and refuses an integer
     duration = float(duration_s if duration_s is not None else sc.duration_s)
     if not duration > 0.0:
         raise ConfigError("duration_s", f"must be > 0 [s], got {duration_s!r}")
+    if not (isinstance(rt_priority, int) and 0 <= rt_priority <= 99 - SIM_RT_OFFSET):
+        raise ConfigError("rt_priority", f"must be an integer in [0, {99 - SIM_RT_OFFSET}], got {rt_priority!r}")
     runs_dir.mkdir(parents=True, exist_ok=True)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     mcap_path = runs_dir / f"{stamp}-{sc.name}.mcap"
@@ -111,23 +142,20 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         rec_params["exclude"] = PER_UAV_TOPICS
     rec_argv = [executable("ct_record"), *ros_args(rec_params)]
     progress = None
-    sim_priority = ""
+    scheduling: dict[str, str] = {}
+    realtime = meta["mode"] == "realtime"
     t_start = time.monotonic()
     status = "completed"
     with NodeProcesses(env, log_dir) as procs:
         try:
-            procs.start("ct_record", rec_argv)
+            # raised before they start their threads: those inherit the policy
+            p = procs.start("ct_record", rec_argv)
+            scheduling["ct_record"] = _schedule("ct_record", p.pid, realtime, rt_priority)
             for name, argv in commands:
                 if name == "sim_node":
                     time.sleep(1.5)  # let the graph discover itself before the first tick
                 p = procs.start(name, argv)
-                if name == "sim_node" and meta["mode"] == "realtime":
-                    # The simulator stands for the physical world: its wall-clock timer must
-                    # not queue behind eight controllers that became runnable together.
-                    # Measured (10 s of B at 100 Hz, separate, interleaved): missed ticks
-                    # 9.7-10.1 % at nice 0, 3.2-10.0 % at nice -10, 1.0-6.0 % with SCHED_FIFO
-                    # (an empty loop alone missed 1.1-2.4 % then: bench/bench_jitter.py).
-                    sim_priority = raise_priority(p.pid, SIM_RT_PRIORITY, SIM_NICE_REALTIME)
+                scheduling[name] = _schedule(name, p.pid, realtime, rt_priority)
             progress = _Progress(env)
             last_print = 0.0
             tty = sys.stdout.isatty()
@@ -167,8 +195,9 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         raise RuntimeError(f"run {sc.name}: no recording was written ({status}); logs in {log_dir}")
     summary = report(mcap_path, figures=figures)
     summary["status"] = status
-    # what sim_node was given in real-time mode ("fifo:10", "nice:-10"; "" = nothing)
-    summary["sim_priority"] = sim_priority
+    # what each process was given ("fifo:5", "nice:-10"; "" = the default policy)
+    summary["scheduling"] = scheduling
+    summary["sim_priority"] = scheduling.get("sim_node", "")
     summary["wall_seconds_total"] = time.monotonic() - t_start
     summary_path = mcap_path.with_suffix("").with_name(mcap_path.stem + ".summary.json")
     text = json.dumps(summary, indent=2, sort_keys=True)
@@ -192,6 +221,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs-dir", type=Path, default=Path("runs"))
     ap.add_argument("--domain-id", type=int)
     ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--rt-priority", type=int, default=NODE_RT_PRIORITY,
+                    help="SCHED_FIFO priority of every process when permitted (root or "
+                         f"CAP_SYS_NICE; sim_node +{SIM_RT_OFFSET}); 0 = the default policy")
     ap.add_argument("--record-per-uav-topics", action="store_true",
                     help="also record /uav*/anchor_reference and /uav*/command (their content is "
                          "in /anchor_references and /sim/applied_commands anyway)")
@@ -203,6 +235,7 @@ def main(argv: list[str] | None = None) -> int:
         sc = load_scenario(args.scenario)
         print(f"ct_demo: scenario {sc.name} ({sc.description.strip()}), config {config_dir()}")
         s = run_scenario(sc, args.runs_dir, composed=args.composed, duration_s=args.duration,
+                         rt_priority=args.rt_priority,
                          mode=args.mode, domain_id=args.domain_id, figures=not args.no_figures,
                          record_per_uav_topics=args.record_per_uav_topics)
     except ConfigError as exc:

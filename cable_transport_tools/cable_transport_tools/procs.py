@@ -143,12 +143,12 @@ def _threads(pid: int) -> list[int]:
         return [pid]
 
 
-def raise_priority(pid: int, rt_priority: int | None = 10, nice: int = -10) -> str:
+def raise_priority(pid: int, rt_priority: int | None = 10, nice: int | None = -10) -> str:
     """Let a process run ahead of the others on a busy machine.
 
     First ``SCHED_FIFO`` at ``rt_priority`` (1..99; needs root or CAP_SYS_NICE and an rtprio
     limit): a waking thread of it then preempts every ordinary thread at once. Else niceness
-    ``nice`` (``setpriority``): a larger share only. Applied to every thread the process has
+    ``nice`` (``setpriority``): a larger share only; ``None``: no fall-back. Applied to every thread the process has
     now; the threads it starts later inherit it from their creator. Returns what was given,
     ``"fifo:<priority>"`` or ``"nice:<n>"``, or ``""`` when neither was permitted.
     """
@@ -160,6 +160,8 @@ def raise_priority(pid: int, rt_priority: int | None = 10, nice: int = -10) -> s
             return f"fifo:{int(rt_priority)}"
         except (PermissionError, ProcessLookupError, OSError):
             pass
+    if nice is None:
+        return ""
     try:
         for tid in tids:
             os.setpriority(os.PRIO_PROCESS, tid, nice)

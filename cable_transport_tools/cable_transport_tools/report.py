@@ -251,6 +251,16 @@ def write_figures(run: RunLog, prefix: Path) -> list[Path]:
     return out
 
 
+def _scheduling_text(sched: dict[str, str] | None) -> str:
+    """", scheduling fifo:5 x14, fifo:10 x1" from run_scenario's {process: policy}."""
+    if not sched:
+        return ""
+    counts: dict[str, int] = {}
+    for v in sched.values():
+        counts[v or "default"] = counts.get(v or "default", 0) + 1
+    return ", scheduling " + ", ".join(f"{k} x{n}" for k, n in sorted(counts.items()))
+
+
 def format_table(s: dict[str, Any]) -> str:
     """Human-readable summary table."""
 
@@ -263,7 +273,7 @@ def format_table(s: dict[str, Any]) -> str:
         ("sim time", f(s["sim_seconds"], unit=" s", nd=1)),
         ("real-time factor", f(s["rtf"], nd=2)),
         ("control rate", f(s["control_rate_hz"], unit=" Hz", nd=0)),
-        ("processes", str(s.get("processes"))),
+        ("processes", str(s.get("processes")) + _scheduling_text(s.get("scheduling"))),
         ("max payload position error", f(s["max_pos_err_m"], 1e3, " mm", 2)),
         ("max payload orientation error", f(s["max_rot_err_deg"], unit=" deg", nd=3)),
         ("max UAV anchor error", f(s["max_anchor_err_m"], 1e3, " mm", 2)),
