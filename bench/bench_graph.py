@@ -5,10 +5,8 @@ Runs scenario B (the scripted pilot, every node a real process over FastDDS, rec
 - ``separate``: every node its own OS process (15 processes for 8 UAVs), and
 - ``composed``: the controllers composed into one process (like ROS 2 components; 5 processes),
 in lockstep (RTF = how much faster than real time the loop closes) and, per rate, once in
-real-time mode (missed ticks = the loop could not hold the rate), with the scheduling
-ct_demo uses (every process SCHED_FIFO where permitted, see cable_transport_tools.demo);
-then lockstep once more with every process at the default policy
-(``lockstep_default_policy``: what a user without CAP_SYS_NICE gets). The figures come from each
+real-time mode (missed ticks = the loop could not hold the rate; sim_node raised as ct_demo
+raises it, see cable_transport_tools.demo). The figures come from each
 run's summary (the recorded MCAP read back with mcap-ros2-support). Right before each
 real-time run, ``bench_jitter.paced_loop`` measures the machine's floor at that rate: the
 missed ticks of an empty loop with nothing of ours running (``floor_missed_tick_fraction``);
@@ -17,8 +15,8 @@ the graph cannot do better than that.
 Writes ``bench/results/graph.json``:
 ``{"lockstep": {"separate": {"100": {"rtf":.., "latency_ms": {"median":.., "p99":..},
 "processes":.., "scheduling": [..]}, ...}, "composed": {...}}, "realtime": {...same with
-"missed_tick_fraction", "floor_missed_tick_fraction", "floor_late_ms"}, "lockstep_default_policy":
-{...as lockstep}, "sim_seconds":.., "machine": {...}}``.
+"missed_tick_fraction", "floor_missed_tick_fraction", "floor_late_ms"}, "sim_seconds":..,
+"machine": {...}}``.
 """
 
 from __future__ import annotations
@@ -37,8 +35,7 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "graph.json"
 
 
-def _one(sc, rate: float, composed: bool, mode: str, seconds: float, domain: int,
-         rt_priority: int | None = None) -> dict:
+def _one(sc, rate: float, composed: bool, mode: str, seconds: float, domain: int) -> dict:
     from cable_transport_tools.demo import run_scenario
 
     floor = None
@@ -50,9 +47,8 @@ def _one(sc, rate: float, composed: bool, mode: str, seconds: float, domain: int
 
     scr = replace(sc, control_rate_hz=rate)
     with tempfile.TemporaryDirectory() as d:
-        kw = {} if rt_priority is None else {"rt_priority": rt_priority}
         s = run_scenario(scr, Path(d), duration_s=seconds, composed=composed, mode=mode,
-                         domain_id=domain, figures=False, quiet=True, **kw)
+                         domain_id=domain, figures=False, quiet=True)
     diag = s.get("sim_diagnostics", {})
     ticks = max(1, int(s.get("ticks", 0)))
     out = {"rtf": s["rtf"], "latency_ms": s["latency_ms"], "processes": s["processes"],
@@ -80,24 +76,20 @@ def main(argv: list[str] | None = None) -> int:
     sc = load_scenario("B_pilot")
     result: dict = {"lockstep": {"separate": {}, "composed": {}},
                     "realtime": {"separate": {}, "composed": {}},
-                    "lockstep_default_policy": {"separate": {}, "composed": {}},
                     "sim_seconds": args.seconds, "scenario": sc.name,
                     "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
                                 "load_avg_start": os.getloadavg()[0]}}
     domain = 60
-    # "lockstep"/"realtime": as ct_demo runs (SCHED_FIFO where permitted); then lockstep
-    # again with every process at the default policy (what an unprivileged user gets)
-    for key, mode, prio in (("lockstep", "lockstep", None), ("realtime", "realtime", None),
-                            ("lockstep_default_policy", "lockstep", 0)):
+    for mode in ("lockstep", "realtime"):
         for deployment in ("separate", "composed"):
             for rate in args.rates:
                 domain = 60 + (domain - 59) % 30
                 t0 = time.monotonic()
-                r = _one(sc, rate, deployment == "composed", mode, args.seconds, domain, prio)
-                result[key][deployment][str(int(rate))] = r
+                r = _one(sc, rate, deployment == "composed", mode, args.seconds, domain)
+                result[mode][deployment][str(int(rate))] = r
                 extra = (f", missed {100 * r['missed_tick_fraction']:.1f} % of ticks (empty loop "
                          f"{100 * r['floor_missed_tick_fraction']:.1f} %)" if mode == "realtime" else "")
-                print(f"   {key:8s} {deployment:8s} {rate:5.0f} Hz: rtf {r['rtf']:.2f}, "
+                print(f"   {mode:8s} {deployment:8s} {rate:5.0f} Hz: rtf {r['rtf']:.2f}, "
                       f"latency median {r['latency_ms']['median']} ms{extra} "
                       f"({time.monotonic() - t0:.0f} s)", flush=True)
     result["machine"]["load_avg_end"] = os.getloadavg()[0]

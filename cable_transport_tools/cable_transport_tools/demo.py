@@ -37,33 +37,21 @@ def _env(domain_id: int | None) -> dict[str, str]:
 # Recorded through their per-tick bundles instead (/anchor_references, /sim/applied_commands):
 # 2m fewer deliveries per tick for the recorder and 2m fewer subscribers for the publishers.
 PER_UAV_TOPICS = ["/uav*/anchor_reference", "/uav*/command"]
-# Scheduling of the processes run_scenario starts (see _schedule). Measured on the 2-core
-# VM, scenario B at 100 Hz, every node its own process, interleaved runs:
-# - lockstep RTF 1.43-1.60 with the default policy, 1.79-2.45 with every process SCHED_FIFO
-#   (none lost a recorded message; teleop and joy_player kept their 50 Hz of sim time);
-# - real time, sim_node alone raised: missed ticks 9.7-10.1 % at nice 0, 3.2-10.0 % at
-#   nice -10, 1.0-6.0 % with SCHED_FIFO, while an empty loop missed 1.1-2.4 %
-#   (bench/bench_jitter.py: the machine's own floor).
-NODE_RT_PRIORITY = 5     # SCHED_FIFO priority of every node process and the recorder
-SIM_RT_OFFSET = 5        # sim_node runs this much above them: in real time it is the world
-SIM_NICE_REALTIME = -10  # sim_node's niceness in real time when SCHED_FIFO is not permitted
+# Real time: sim_node stands for the physical world and runs above the controllers. Measured
+# on the 2-core VM, B at 100 Hz, every node its own process, interleaved 10 s runs: missed
+# ticks 9.7-10.1 % at nice 0, 3.2-10.0 % at nice -10, 1.0-6.0 % with SCHED_FIFO, while an
+# empty loop missed 1.1-2.4 % (bench/bench_jitter.py: the machine's own floor).
+# Every process SCHED_FIFO (all threads) made lockstep B 1.79-2.45x real time instead of
+# 1.43-1.60x, but a FastDDS thread then spun at SCHED_FIFO and starved the machine: not done.
+SIM_RT_PRIORITY = 10     # sim_node's SCHED_FIFO priority (main thread) in real-time runs
+SIM_NICE_REALTIME = -10  # its niceness there when SCHED_FIFO is not permitted
 
 
-def _schedule(name: str, pid: int, realtime: bool, rt_priority: int) -> str:
-    """Raise one started process (raise_priority's answer; "" = left at the default policy).
-
-    With ``rt_priority`` > 0 every process runs SCHED_FIFO when that is permitted (root or
-    CAP_SYS_NICE): a callback then runs to its end, and a woken node gets a free core at
-    once instead of queueing behind the one that woke it. sim_node runs ``SIM_RT_OFFSET``
-    above the others. Not permitted, or ``rt_priority`` 0: only sim_node is raised, in real
-    time, by niceness."""
-    is_sim = name == "sim_node"
-    if rt_priority > 0:
-        given = raise_priority(pid, rt_priority + (SIM_RT_OFFSET if is_sim else 0), nice=None)
-        if given:
-            return given
-    if is_sim and realtime:
-        return raise_priority(pid, None, SIM_NICE_REALTIME)
+def _schedule(name: str, pid: int, realtime: bool) -> str:
+    """Raise one started process (raise_priority's answer; "" = left at the default policy):
+    only sim_node, only in real time."""
+    if name == "sim_node" and realtime:
+        return raise_priority(pid, SIM_RT_PRIORITY, SIM_NICE_REALTIME)
     return ""
 
 
@@ -109,17 +97,12 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                  duration_s: float | None = None, mode: str | None = None,
                  domain_id: int | None = None, figures: bool = True,
                  wall_timeout_s: float | None = None, quiet: bool = False,
-                 record_per_uav_topics: bool = False,
-                 rt_priority: int = NODE_RT_PRIORITY) -> dict:
-    """Run one scenario end to end; returns the summary (also written next to the MCAP).
-    ``rt_priority``: SCHED_FIFO priority of the processes when permitted, 0 = default policy
-    (:func:`_schedule`)."""
+                 record_per_uav_topics: bool = False) -> dict:
+    """Run one scenario end to end; returns the summary (also written next to the MCAP)."""
     # a float: sim_node declares duration_s as a double and refuses an integer
     duration = float(duration_s if duration_s is not None else sc.duration_s)
     if not duration > 0.0:
         raise ConfigError("duration_s", f"must be > 0 [s], got {duration_s!r}")
-    if not (isinstance(rt_priority, int) and 0 <= rt_priority <= 99 - SIM_RT_OFFSET):
-        raise ConfigError("rt_priority", f"must be an integer in [0, {99 - SIM_RT_OFFSET}], got {rt_priority!r}")
     runs_dir.mkdir(parents=True, exist_ok=True)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     mcap_path = runs_dir / f"{stamp}-{sc.name}.mcap"
@@ -148,14 +131,13 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     status = "completed"
     with NodeProcesses(env, log_dir) as procs:
         try:
-            # raised before they start their threads: those inherit the policy
             p = procs.start("ct_record", rec_argv)
-            scheduling["ct_record"] = _schedule("ct_record", p.pid, realtime, rt_priority)
+            scheduling["ct_record"] = _schedule("ct_record", p.pid, realtime)
             for name, argv in commands:
                 if name == "sim_node":
                     time.sleep(1.5)  # let the graph discover itself before the first tick
                 p = procs.start(name, argv)
-                scheduling[name] = _schedule(name, p.pid, realtime, rt_priority)
+                scheduling[name] = _schedule(name, p.pid, realtime)
             progress = _Progress(env)
             last_print = 0.0
             tty = sys.stdout.isatty()
@@ -221,9 +203,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs-dir", type=Path, default=Path("runs"))
     ap.add_argument("--domain-id", type=int)
     ap.add_argument("--no-figures", action="store_true")
-    ap.add_argument("--rt-priority", type=int, default=NODE_RT_PRIORITY,
-                    help="SCHED_FIFO priority of every process when permitted (root or "
-                         f"CAP_SYS_NICE; sim_node +{SIM_RT_OFFSET}); 0 = the default policy")
     ap.add_argument("--record-per-uav-topics", action="store_true",
                     help="also record /uav*/anchor_reference and /uav*/command (their content is "
                          "in /anchor_references and /sim/applied_commands anyway)")
@@ -235,7 +214,6 @@ def main(argv: list[str] | None = None) -> int:
         sc = load_scenario(args.scenario)
         print(f"ct_demo: scenario {sc.name} ({sc.description.strip()}), config {config_dir()}")
         s = run_scenario(sc, args.runs_dir, composed=args.composed, duration_s=args.duration,
-                         rt_priority=args.rt_priority,
                          mode=args.mode, domain_id=args.domain_id, figures=not args.no_figures,
                          record_per_uav_topics=args.record_per_uav_topics)
     except ConfigError as exc:

@@ -147,23 +147,25 @@ def raise_priority(pid: int, rt_priority: int | None = 10, nice: int | None = -1
     """Let a process run ahead of the others on a busy machine.
 
     First ``SCHED_FIFO`` at ``rt_priority`` (1..99; needs root or CAP_SYS_NICE and an rtprio
-    limit): a waking thread of it then preempts every ordinary thread at once. Else niceness
-    ``nice`` (``setpriority``): a larger share only; ``None``: no fall-back. Applied to every thread the process has
-    now; the threads it starts later inherit it from their creator. Returns what was given,
-    ``"fifo:<priority>"`` or ``"nice:<n>"``, or ``""`` when neither was permitted.
+    limit) for the process's main thread only, with ``SCHED_RESET_ON_FORK``: the threads it
+    starts later (FastDDS's) run at the default policy. A waking main thread then preempts
+    every ordinary thread at once. Not the other threads: a FastDDS thread (``dds.asyn``) spun
+    at SCHED_FIFO here and, with every process of a run raised, starved the whole machine for
+    an hour. Else niceness ``nice`` (``setpriority``, every current thread): a larger share
+    only; ``None``: no fall-back. Returns what was given, ``"fifo:<priority>"`` or
+    ``"nice:<n>"``, or ``""`` when neither was permitted.
     """
-    tids = _threads(pid)
     if rt_priority is not None:
         try:
-            for tid in tids:
-                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(int(rt_priority)))
+            os.sched_setscheduler(pid, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK,
+                                  os.sched_param(int(rt_priority)))
             return f"fifo:{int(rt_priority)}"
         except (PermissionError, ProcessLookupError, OSError):
             pass
     if nice is None:
         return ""
     try:
-        for tid in tids:
+        for tid in _threads(pid):
             os.setpriority(os.PRIO_PROCESS, tid, nice)
     except (PermissionError, ProcessLookupError, OSError):
         return ""

@@ -59,15 +59,10 @@ def test_b_tracks_the_pilot_within_targets(run_b: tuple[dict, Path]) -> None:
     assert s["tension_min_N"] >= s["t_min_N"] - 1e-6
     assert s["tension_max_N"] <= s["t_max_N"] + 1e-6
     assert s["slack_events"] == 0
-    # every process was raised to SCHED_FIFO where that is permitted (root here), sim_node
-    # above the others; elsewhere all keep the default policy (lockstep: nothing by niceness)
-    sched = s["scheduling"]
-    assert len(sched) == s["processes"] and "ct_record" in sched
-    if os.geteuid() == 0:
-        assert sched["sim_node"] == "fifo:10"
-        assert {v for k, v in sched.items() if k != "sim_node"} == {"fifo:5"}
-    else:
-        assert set(sched.values()) <= {"", "fifo:5", "fifo:10"}
+    # lockstep: every process keeps the default scheduling policy (only a real-time run
+    # raises sim_node)
+    assert s["scheduling"] == {name: "" for name in s["scheduling"]}
+    assert len(s["scheduling"]) == s["processes"] and "ct_record" in s["scheduling"]
     # the summary and the figures are written next to the recording
     assert path.with_name(path.stem + ".summary.json").is_file()
     assert (path.parent / "latest.summary.json").is_file()
@@ -141,18 +136,16 @@ def test_run_is_readable_with_rosbags(run_b: tuple[dict, Path]) -> None:
 
 def test_composed_controllers_run_the_same_graph(tmp_path: Path) -> None:
     s = run_scenario(load_scenario("B_pilot"), tmp_path, duration_s=8.0, composed=True,
-                     domain_id=_domain(), figures=False, quiet=True, rt_priority=0)
+                     domain_id=_domain(), figures=False, quiet=True)
     assert s["status"] == "completed"
     assert s["processes"] < 8
-    assert set(s["scheduling"].values()) == {""}  # rt_priority 0: the default policy
     assert s["ticks_outside_bounds"] == 0
     assert s["max_pos_err_m"] <= 5e-3
 
 
 def test_run_duration_is_checked_and_taken_as_float(tmp_path: Path) -> None:
     """An integer duration reaches sim_node as a double (it refused an int and crashed the
-    run); a non-positive one, or a priority out of range, is a configuration error naming the
-    field, before any process."""
+    run); a non-positive one is a configuration error naming the field, before any process."""
     from cable_transport.errors import ConfigError
     from cable_transport_tools.scenario import node_commands
 
@@ -162,7 +155,4 @@ def test_run_duration_is_checked_and_taken_as_float(tmp_path: Path) -> None:
     for bad in (0, -1.0, float("nan")):
         with pytest.raises(ConfigError, match="duration_s"):
             run_scenario(sc, tmp_path, duration_s=bad)
-    for bad_priority in (-1, 95, 2.5):
-        with pytest.raises(ConfigError, match="rt_priority"):
-            run_scenario(sc, tmp_path, duration_s=1.0, rt_priority=bad_priority)
     assert not any(tmp_path.iterdir())

@@ -1,5 +1,6 @@
 """cable_transport_tools.procs.raise_priority on a real child process: it reports what it gave,
-and that is what the kernel then has for every thread of the child, later ones included."""
+and that is what the kernel then has: SCHED_FIFO for the main thread only (a thread started
+later runs at the default policy), or the niceness for every thread."""
 from __future__ import annotations
 
 import os
@@ -23,7 +24,7 @@ def _threads(pid: int) -> list[int]:
     return [int(t) for t in os.listdir(f'/proc/{pid}/task')]
 
 
-def test_raise_priority_reaches_every_thread() -> None:
+def test_raise_priority_main_thread_fifo_later_threads_default() -> None:
     p = subprocess.Popen([sys.executable, '-c', CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
         given = raise_priority(p.pid, rt_priority=3, nice=-4)
@@ -35,9 +36,12 @@ def test_raise_priority_reaches_every_thread() -> None:
             time.sleep(0.01)
         tids = _threads(p.pid)
         assert len(tids) >= 2
+        others = [t for t in tids if t != p.pid]
         if given == 'fifo:3':
-            assert all(os.sched_getscheduler(t) == os.SCHED_FIFO for t in tids)
-            assert all(os.sched_getparam(t).sched_priority == 3 for t in tids)
+            policy = os.sched_getscheduler(p.pid) & ~os.SCHED_RESET_ON_FORK
+            assert policy == os.SCHED_FIFO and os.sched_getparam(p.pid).sched_priority == 3
+            assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in others)
+            assert all(os.getpriority(os.PRIO_PROCESS, t) == 0 for t in others)
         elif given == 'nice:-4':  # not permitted to use SCHED_FIFO here
             assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in tids)
             assert all(os.getpriority(os.PRIO_PROCESS, t) == -4 for t in tids)
