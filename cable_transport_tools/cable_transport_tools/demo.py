@@ -37,21 +37,19 @@ def _env(domain_id: int | None) -> dict[str, str]:
 # Recorded through their per-tick bundles instead (/anchor_references, /sim/applied_commands):
 # 2m fewer deliveries per tick for the recorder and 2m fewer subscribers for the publishers.
 PER_UAV_TOPICS = ["/uav*/anchor_reference", "/uav*/command"]
-# Real time: sim_node stands for the physical world and runs above the controllers. Measured
-# on the 2-core VM, B at 100 Hz, every node its own process, interleaved 10 s runs: missed
-# ticks 9.7-10.1 % at nice 0, 3.2-10.0 % at nice -10, 1.0-6.0 % with SCHED_FIFO, while an
-# empty loop missed 1.1-2.4 % (bench/bench_jitter.py: the machine's own floor).
-# Every process SCHED_FIFO (all threads) made lockstep B 1.79-2.45x real time instead of
-# 1.43-1.60x, but a FastDDS thread then spun at SCHED_FIFO and starved the machine: not done.
-SIM_RT_PRIORITY = 10     # sim_node's SCHED_FIFO priority (main thread) in real-time runs
-SIM_NICE_REALTIME = -10  # its niceness there when SCHED_FIFO is not permitted
+# Real time: sim_node stands for the physical world and runs above the controllers, at
+# nice -10 when permitted. Measured on the 2-core VM, B at 100 Hz, every node its own
+# process, interleaved 10 s runs: missed ticks 9.7-10.1 % at nice 0, 3.2-10.0 % at nice -10,
+# while an empty loop missed 1.1-2.4 % (bench/bench_jitter.py: the machine's own floor).
+# SCHED_FIFO was tried and dropped (procs.raise_priority says why).
+SIM_NICE_REALTIME = -10
 
 
 def _schedule(name: str, pid: int, realtime: bool) -> str:
     """Raise one started process (raise_priority's answer; "" = left at the default policy):
     only sim_node, only in real time."""
     if name == "sim_node" and realtime:
-        return raise_priority(pid, SIM_RT_PRIORITY, SIM_NICE_REALTIME)
+        return raise_priority(pid, SIM_NICE_REALTIME)
     return ""
 
 
@@ -177,7 +175,7 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         raise RuntimeError(f"run {sc.name}: no recording was written ({status}); logs in {log_dir}")
     summary = report(mcap_path, figures=figures)
     summary["status"] = status
-    # what each process was given ("fifo:5", "nice:-10"; "" = the default policy)
+    # what each process was given ("nice:-10"; "" = the default policy)
     summary["scheduling"] = scheduling
     summary["sim_priority"] = scheduling.get("sim_node", "")
     summary["wall_seconds_total"] = time.monotonic() - t_start

@@ -143,27 +143,18 @@ def _threads(pid: int) -> list[int]:
         return [pid]
 
 
-def raise_priority(pid: int, rt_priority: int | None = 10, nice: int | None = -10) -> str:
-    """Let a process run ahead of the others on a busy machine.
+def raise_priority(pid: int, nice: int = -10) -> str:
+    """Give a process a larger CPU share: niceness ``nice`` on every thread it has now (those
+    it starts later inherit it; needs root or CAP_SYS_NICE). Returns ``"nice:<n>"``, or ``""``
+    when that is not permitted (nothing changed).
 
-    First ``SCHED_FIFO`` at ``rt_priority`` (1..99; needs root or CAP_SYS_NICE and an rtprio
-    limit) for the process's main thread only, with ``SCHED_RESET_ON_FORK``: the threads it
-    starts later (FastDDS's) run at the default policy. A waking main thread then preempts
-    every ordinary thread at once. Not the other threads: a FastDDS thread (``dds.asyn``) spun
-    at SCHED_FIFO here and, with every process of a run raised, starved the whole machine for
-    an hour. Else niceness ``nice`` (``setpriority``, every current thread): a larger share
-    only; ``None``: no fall-back. Returns what was given, ``"fifo:<priority>"`` or
-    ``"nice:<n>"``, or ``""`` when neither was permitted.
+    Not SCHED_FIFO, which was tried (measured in README "Performance"): with every process
+    SCHED_FIFO a FastDDS thread (``dds.asyn``) spun and starved the machine; with only
+    sim_node's main thread SCHED_FIFO, real-time runs missed fewer ticks but the payload
+    error reached 17-66 mm in 3 of 5 runs at 50 Hz (2-3 mm at nice -10): commands then
+    arrived through sim_node's ordinary-priority FastDDS threads after the tick that should
+    have applied them.
     """
-    if rt_priority is not None:
-        try:
-            os.sched_setscheduler(pid, os.SCHED_FIFO | os.SCHED_RESET_ON_FORK,
-                                  os.sched_param(int(rt_priority)))
-            return f"fifo:{int(rt_priority)}"
-        except (PermissionError, ProcessLookupError, OSError):
-            pass
-    if nice is None:
-        return ""
     try:
         for tid in _threads(pid):
             os.setpriority(os.PRIO_PROCESS, tid, nice)

@@ -252,7 +252,7 @@ def write_figures(run: RunLog, prefix: Path) -> list[Path]:
 
 
 def _scheduling_text(sched: dict[str, str] | None) -> str:
-    """", scheduling fifo:5 x14, fifo:10 x1" from run_scenario's {process: policy}."""
+    """", scheduling default x14, nice:-10 x1" from run_scenario's {process: policy}."""
     if not sched:
         return ""
     counts: dict[str, int] = {}

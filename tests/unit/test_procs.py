@@ -1,6 +1,5 @@
 """cable_transport_tools.procs.raise_priority on a real child process: it reports what it gave,
-and that is what the kernel then has: SCHED_FIFO for the main thread only (a thread started
-later runs at the default policy), or the niceness for every thread."""
+and that is what the kernel then has for every thread of the child, later ones included."""
 from __future__ import annotations
 
 import os
@@ -10,7 +9,7 @@ import time
 
 from cable_transport_tools.procs import raise_priority
 
-# a child that starts a second thread after it has been given its priority, then sleeps
+# a child that starts a second thread after it has been given its niceness, then sleeps
 CHILD = """
 import sys, threading, time
 sys.stdin.readline()
@@ -24,10 +23,10 @@ def _threads(pid: int) -> list[int]:
     return [int(t) for t in os.listdir(f'/proc/{pid}/task')]
 
 
-def test_raise_priority_main_thread_fifo_later_threads_default() -> None:
+def test_raise_priority_reaches_every_thread() -> None:
     p = subprocess.Popen([sys.executable, '-c', CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
-        given = raise_priority(p.pid, rt_priority=3, nice=-4)
+        given = raise_priority(p.pid, nice=-4)
         p.stdin.write('\n')
         p.stdin.flush()
         assert p.stdout.readline().strip() == 'started'
@@ -36,20 +35,14 @@ def test_raise_priority_main_thread_fifo_later_threads_default() -> None:
             time.sleep(0.01)
         tids = _threads(p.pid)
         assert len(tids) >= 2
-        others = [t for t in tids if t != p.pid]
-        if given == 'fifo:3':
-            policy = os.sched_getscheduler(p.pid) & ~os.SCHED_RESET_ON_FORK
-            assert policy == os.SCHED_FIFO and os.sched_getparam(p.pid).sched_priority == 3
-            assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in others)
-            assert all(os.getpriority(os.PRIO_PROCESS, t) == 0 for t in others)
-        elif given == 'nice:-4':  # not permitted to use SCHED_FIFO here
-            assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in tids)
+        assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in tids)
+        if given == 'nice:-4':
             assert all(os.getpriority(os.PRIO_PROCESS, t) == -4 for t in tids)
-        else:  # nothing permitted: nothing changed
+        else:  # not permitted: nothing changed
             assert given == ''
-            assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in tids)
+            assert all(os.getpriority(os.PRIO_PROCESS, t) == 0 for t in tids)
         if os.geteuid() == 0:
-            assert given == 'fifo:3'
+            assert given == 'nice:-4'
     finally:
         p.kill()
         p.wait(5)
@@ -58,5 +51,4 @@ def test_raise_priority_main_thread_fifo_later_threads_default() -> None:
 def test_raise_priority_of_a_gone_process_is_nothing() -> None:
     p = subprocess.Popen([sys.executable, '-c', 'pass'])
     p.wait(10)
-    assert raise_priority(p.pid, rt_priority=3, nice=-4) == ''
-    assert raise_priority(p.pid, rt_priority=None, nice=-4) == ''
+    assert raise_priority(p.pid, nice=-4) == ''
