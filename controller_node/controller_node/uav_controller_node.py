@@ -21,12 +21,11 @@ takes over (the simulator holds the last command ``command_timeout_s``, then hov
 """
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Any, Optional
 
 import numpy as np
-import math
-
 from cable_transport.control.uav import (AnchorSetpoint, UavState, attitude_control, position_control,
                                          position_control_floats)
 from cable_transport.geometry import quat_z_axis, rot_rows_to_quat, rot_to_rpy

@@ -163,9 +163,10 @@ def position_control_floats(mass: float, k1: Sequence[float], k2: Sequence[float
                             a_d_W: Sequence[float], v_d_W: Sequence[float], acc_d_W: Sequence[float],
                             n_W: Sequence[float], tension: float, yaw: float, gravity: float,
                             thrust_min: float, thrust_max: float) -> tuple[float, tuple[float, ...]]:
-    """One row of :func:`position_control_batch` (no feed-forward of jerk / yaw rate) on plain
-    floats: anchor position/velocity ``a_W, v_W`` [m, m/s], the body z axis ``e3_W`` (third
-    column of R_WB), the setpoint, cable direction ``n_W`` and desired tension [N].
+    """Outer loop (27): one row of :func:`position_control_batch` (no jerk / yaw-rate
+    feed-forward) on plain floats: anchor position/velocity ``a_W, v_W`` [m, m/s], the body
+    z axis ``e3_W`` (third column of R_WB), the setpoint, cable direction ``n_W`` and desired
+    tension [N].
 
     Returns ``(thrust [N], R_d)`` with R_d row by row as 9 floats (columns b1, b2, b3)."""
     ax, ay, az = a_W
@@ -299,6 +300,6 @@ def thrust_torque_control(
 
 
 __all__ = [
-    "UavState", "AnchorSetpoint", "ThrustAttitude", "position_control", "position_control_floats", "attitude_control",
-    "thrust_torque_control", "position_control_batch", "attitude_control_batch", "so3_log_batch",
+    "UavState", "AnchorSetpoint", "ThrustAttitude", "position_control", "position_control_floats",
+    "attitude_control", "thrust_torque_control", "position_control_batch", "attitude_control_batch", "so3_log_batch",
 ]
