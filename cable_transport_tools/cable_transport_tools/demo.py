@@ -45,6 +45,16 @@ PER_UAV_TOPICS = ["/uav*/anchor_reference", "/uav*/command"]
 SIM_NICE_REALTIME = -10
 
 
+READY_TIMEOUT_S = 60.0  # [s, wall] longest wait for the controllers before sim_node starts
+
+
+def _controller_topics(sc: Scenario) -> list[str]:
+    """What the controllers publish every tick: sim_node starts once all of these have a
+    publisher (in a fresh clone the distributor compiled its solver for 6.3 s inside the
+    first tick, and the simulator's lockstep timed out 12 times)."""
+    return ["/task_space/command", "/tensions", *(f"/uav{i}/command" for i in range(sc.num_uavs))]
+
+
 def _schedule(name: str, pid: int, realtime: bool) -> str:
     """Raise one started process (raise_priority's answer; "" = left at the default policy):
     only sim_node, only in real time."""
@@ -79,6 +89,17 @@ class _Progress:
             for kv in status.values:
                 if kv.key == "sim_time_s":
                     self.sim_time = float(kv.value)
+
+    def wait_for_publishers(self, topics: list[str], min_s: float, timeout_s: float) -> list[str]:
+        """Spin until every topic has a publisher, at least ``min_s`` and at most ``timeout_s``
+        [s, wall]; returns the topics still without one."""
+        t0 = time.monotonic()
+        while True:
+            missing = [t for t in topics if self.node.count_publishers(t) == 0]
+            waited = time.monotonic() - t0
+            if (not missing and waited >= min_s) or waited >= timeout_s:
+                return missing
+            self.spin(0.05)
 
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -129,14 +150,19 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     status = "completed"
     with NodeProcesses(env, log_dir) as procs:
         try:
+            progress = _Progress(env)
             p = procs.start("ct_record", rec_argv)
             scheduling["ct_record"] = _schedule("ct_record", p.pid, realtime)
             for name, argv in commands:
                 if name == "sim_node":
-                    time.sleep(1.5)  # let the graph discover itself before the first tick
+                    # the first tick once the controllers publish (the distributor warms up
+                    # its solver first) and the graph has had time to discover itself
+                    missing = progress.wait_for_publishers(_controller_topics(sc), 1.5, READY_TIMEOUT_S)
+                    if missing and not quiet:
+                        print(f"  {sc.name}: no publisher of {', '.join(missing)} after "
+                              f"{READY_TIMEOUT_S:.0f} s; starting the simulator anyway", flush=True)
                 p = procs.start(name, argv)
                 scheduling[name] = _schedule(name, p.pid, realtime)
-            progress = _Progress(env)
             last_print = 0.0
             tty = sys.stdout.isatty()
             while True:

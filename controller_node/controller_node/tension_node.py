@@ -20,7 +20,7 @@ import numpy as np
 from cable_transport.control.tension import (TensionResult, TensionStatus, distribute_clarabel,
                                              distribute_fast)
 from cable_transport.control.tick import pinv_baseline  # Cholesky fast path, lstsq fallback
-from cable_transport.kinematics import wrench_matrix
+from cable_transport.kinematics import attachment_vectors_W, wrench_matrix
 from cable_transport_msgs.msg import TaskSpaceCommand, TensionVector
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
@@ -63,6 +63,7 @@ class TensionDistributorNode(Node):
         self.health.checks.append(self._check_state_timeout)
         self._last_tick: Optional[int] = None
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
+        self._warm_up()  # before the publisher exists: run_scenario waits for it
         self._pub = fast_publisher(self, TensionVector, TOPIC_TENSIONS, QOS_CONTROL)
         sub_qos = subscription_qos(self)
         fast_subscription(self, TaskSpaceCommand, TOPIC_TASK_SPACE, self._on_wrench, sub_qos,
@@ -112,6 +113,19 @@ class TensionDistributorNode(Node):
         self._on_tick(msg)
 
     # -- the tick -------------------------------------------------------------------------------
+    def _warm_up(self) -> None:
+        """Solve once at the initial pose, with the payload's weight (results discarded): loads
+        the numba kernels from their cache or, in a fresh clone, compiles them, which took
+        6.3 s inside the first tick and cost 12 lockstep timeouts."""
+        team, axes = self.team, list(self.team.task_axes)
+        b_W = attachment_vectors_W(team.initial.R_WL, team.payload.attachments_L)
+        W = np.asarray(wrench_matrix(team.initial.n_W, b_W))[axes, :]
+        f = np.zeros(6)
+        f[2] = team.payload.mass * team.gravity
+        self._solve(W, f[axes])
+        pinv_baseline(W, f[axes], self._t_min, self._t_max)
+        self._warm = None
+
     def _solve(self, W: np.ndarray, f: np.ndarray) -> TensionResult:
         if self._solver == 'fast':
             res = distribute_fast(W, f, self._t_min, self._t_max, warm=self._warm)

@@ -80,11 +80,13 @@ def test_b_every_tick_has_every_command(run_b: tuple[dict, Path]) -> None:
     # (lockstep), as the simulator reports on /sim/applied_commands
     assert np.all(np.diff(st.tick) == 1)
     # A tick not closed by all m fresh commands must be one the simulator advanced on its
-    # lockstep timeout (and counted): at start-up, before the first commands flow.
+    # lockstep timeout (and counted). sim_node starts once the controllers publish, and the
+    # distributor warms its solver up before it does: a fresh clone used to compile it inside
+    # the first tick (12 timeouts of 0.5 s in one CI run).
     incomplete = sum(1 for k in st.tick[:-1] if run.fresh_commands.get(int(k), 0) != m)
     timeouts = int(run.sim_diagnostics.get("lockstep_timeouts", "0"))
     assert incomplete <= timeouts + 1, (incomplete, timeouts)
-    assert timeouts <= 10
+    assert timeouts <= 3
     assert len(run.latency_s) >= len(st.tick) - 1
     # each UAV got an anchor reference for (almost) every tick
     for i in range(m):
