@@ -90,29 +90,16 @@ def quat_to_rot(q: Array) -> Array:
 
 
 def rot_to_quat(R: Array) -> Array:
-    """Unit quaternion [w, x, y, z] (w >= 0) of a rotation matrix (Shepperd's method)."""
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > 0.0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        q = np.array([0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s])
-    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
-        q = np.array([(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s])
-    elif R[1, 1] > R[2, 2]:
-        s = 2.0 * math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
-        q = np.array([(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s])
-    else:
-        s = 2.0 * math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
-        q = np.array([(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s])
-    if q[0] < 0.0:
-        q = -q
-    return q / np.linalg.norm(q)
+    """Unit quaternion [w, x, y, z] (w >= 0) of a rotation matrix (Shepperd's method:
+    :func:`rot_rows_to_quat`)."""
+    return np.array(rot_rows_to_quat(*np.asarray(R, dtype=float).reshape(9).tolist()))
 
 
 def rot_rows_to_quat(r00: float, r01: float, r02: float, r10: float, r11: float, r12: float,
                      r20: float, r21: float, r22: float) -> tuple[float, float, float, float]:
-    """:func:`rot_to_quat` on plain floats (the matrix row by row) -> (w, x, y, z), w >= 0:
-    the same branches, for a caller that has no matrix (a controller's hot path)."""
+    """Unit quaternion (w, x, y, z), w >= 0, of a rotation matrix given row by row as plain
+    floats (Shepperd's method; :func:`rot_to_quat` takes the matrix), for a caller that has
+    no matrix (a controller's hot path)."""
     tr = r00 + r11 + r22
     if tr > 0.0:
         s = 2.0 * math.sqrt(tr + 1.0)

@@ -212,7 +212,7 @@ class LeanExecutor:
         for i, s in enumerate(self._subs):
             if ws.is_ready('subscription', i):
                 only_msg = s._callback_type is Subscription.CallbackType.MessageOnly
-                for _ in range(max(1, s.qos_profile.depth) if s.qos_profile.depth else 1000):
+                for _ in range(s.qos_profile.depth or 1000):
                     # drain the queue, in order; at most one queue's worth per pass, so a
                     # callback slower than its publisher cannot starve the other entities
                     try:

@@ -203,7 +203,6 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     summary["status"] = status
     # what each process was given ("nice:-10"; "" = the default policy)
     summary["scheduling"] = scheduling
-    summary["sim_priority"] = scheduling.get("sim_node", "")
     summary["wall_seconds_total"] = time.monotonic() - t_start
     summary_path = mcap_path.with_suffix("").with_name(mcap_path.stem + ".summary.json")
     text = json.dumps(summary, indent=2, sort_keys=True)

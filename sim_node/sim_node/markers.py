@@ -26,7 +26,6 @@ from .conversions import rot_to_msg
 # serialize on the simulator's thread, 10 times a second. Constants: the generated classes.
 Duration = fast_class(_builtin.Duration)
 Point = fast_class(_geo.Point)
-Quaternion = fast_class(_geo.Quaternion)
 ColorRGBA = fast_class(_std.ColorRGBA)
 Marker = fast_class(_viz.Marker)
 MarkerArray = fast_class(_viz.MarkerArray)

@@ -34,10 +34,9 @@ dynamics ``e_ddot + kd e_dot + kp e = 0`` about a fixed axis, locally for any ax
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Optional, Sequence
-
-import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -301,5 +300,6 @@ def thrust_torque_control(
 
 __all__ = [
     "UavState", "AnchorSetpoint", "ThrustAttitude", "position_control", "position_control_floats",
-    "attitude_control", "thrust_torque_control", "position_control_batch", "attitude_control_batch", "so3_log_batch",
+    "attitude_control", "thrust_torque_control", "position_control_batch", "attitude_control_batch",
+    "so3_log_batch",
 ]
