@@ -33,6 +33,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
+from cable_transport_ros.validate import reference_problem
 
 from . import conversions as cv
 from .common import (subscription_qos, QOS_CONTROL, QOS_LATCHED, TOPIC_ANCHOR_ARRAY,
@@ -134,8 +135,10 @@ class AnchorReferenceNode(Node):
             self._add('state', msg.tick, outs)
 
     def _on_reference(self, msg: PayloadReferenceMsg) -> None:
-        if not cv.is_finite_msg(msg):
-            self.health.reject('nonfinite', TOPIC_REFERENCE)
+        problem = reference_problem(msg)  # the same test ct_report applies to a recording
+        if problem is not None:
+            self.health.reject('nonfinite' if problem == 'nonfinite' else 'invalid',
+                               f'{TOPIC_REFERENCE} ({problem})')
             return
         self._refs.update(cv.payload_reference_from_msg(msg), cv.stamp_to_s(msg.header.stamp))
 

@@ -421,3 +421,27 @@ def test_container_process_exits_cleanly_on_sigint_and_sigterm(ros_process):
         p.popen.send_signal(sig)
         assert p.wait(timeout=15) == 0, p.describe()
         assert 'Traceback' not in p.stderr(), p.describe()
+
+
+def test_reference_with_a_zero_quaternion_is_rejected_and_the_last_good_one_kept(h: Harness):
+    """Issue 13: a second publisher put zero-quaternion references on /payload/reference; the
+    controller took them as its latest reference (R = nan) and published nothing until a good
+    one came. Now both reference consumers reject them (counted as invalid) and keep the last
+    accepted reference."""
+    node = TaskSpaceControllerNode(context=h.ctx, parameter_overrides=FAST)
+    anchor = AnchorReferenceNode(context=h.ctx, parameter_overrides=FAST)
+    h.add(node, anchor)
+    out = h.listen('/task_space/command', TaskSpaceCommand)
+    ps, pr = h.pub('/sim/state', SystemState), h.pub('/payload/reference', PayloadReference)
+    h.connected(['/sim/state', '/payload/reference'], ['/task_space/command'])
+    pr.publish(hover_reference(0, 0.0))
+    assert h.until(lambda: node._refs.ref is not None and anchor._refs.ref is not None, 5.0)
+    bad = hover_reference(1, 0.01)
+    bad.pose.orientation.w = 0.0
+    bad.pose.position.x = 1.0   # a metre away: would show in the wrench if it were used
+    pr.publish(bad)
+    assert h.until(lambda: node.health.counters.rejected_invalid == 1
+                   and anchor.health.counters.rejected_invalid == 1, 5.0)
+    ps.publish(hover_state(1, 0.01))
+    assert h.until(lambda: len(out) >= 1)
+    assert np.allclose(cv.wrench_from_msg(out[0].wrench), HOVER_WRENCH, atol=1e-6)
