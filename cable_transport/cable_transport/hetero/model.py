@@ -194,7 +194,10 @@ def constraint_residual(team: HeteroTeam, state: HeteroState) -> Array:
     """Residual of the constraints (19), zero when they hold, (N_a + 6 N_g,).
 
     Cable i: ``(|d_i|^2 - l_i^2) / 2`` [m^2]; ground i: ``p_o - p_g,i - R_o r^o_g,i`` [m] and
-    ``log(R^o_g,i^T R_o^T R_g,i)`` [rad] (the rotation vector of the grasp's orientation error).
+    ``log(R_g,i (R_o R^o_g,i)^T)`` [rad; world] (the grasp's orientation error as a world-frame
+    rotation vector: where it is zero its rate is ``omega_g,i - omega_o``, the row of A_c v in
+    (35); the grasp-frame vector ``log(R^o_g^T R_o^T R_g)`` would have rate
+    ``R_g^T (omega_g - omega_o)`` instead).
     """
     ra, rg = _r_W(team, state)
     out = np.zeros(n_constraints(team))
@@ -203,7 +206,7 @@ def constraint_residual(team: HeteroTeam, state: HeteroState) -> Array:
     for j, g in enumerate(team.ground):
         k = team.n_a + 6 * j
         out[k:k + 3] = state.p_o - state.p_g[j] - rg[j]
-        out[k + 3:k + 6] = so3_log(g.R_og.T @ state.R_o.T @ state.R_g[j])
+        out[k + 3:k + 6] = so3_log(state.R_g[j] @ (state.R_o @ g.R_og).T)
     return out
 
 
