@@ -8,15 +8,22 @@ Metadata convention (written by ``ct_record``): MCAP metadata records are string
 maps; every value is stored JSON-encoded (``json.dumps``), so numbers, lists and nested
 maps survive the round trip. :func:`read_metadata` decodes them (a value that is not valid
 JSON, e.g. from another writer, is returned as the raw string).
+
+Bad input: :func:`check_recording` turns a missing file, a file that is not MCAP and a
+truncated recording into a :class:`RecordingError` with one line to show the user (for a
+truncated file: the ``ct_repair`` command). Every tool calls it before reading and catches
+:data:`READ_ERRORS` while reading.
 """
 from __future__ import annotations
 
 import dataclasses
 import json
 import os
+import struct
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
 
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
@@ -24,6 +31,61 @@ PathLike = str | os.PathLike[str]
 
 # Name of the record ct_record writes about the run itself (start time, host, topics...).
 RUN_RECORD = 'run'
+MAGIC = b'\x89MCAP0\r\n'
+# What reading a damaged file can raise (mcap's own errors, short reads, bad chunks).
+READ_ERRORS = (McapError, struct.error, EOFError, ValueError, KeyError)
+
+
+class RecordingError(Exception):
+    """A recording the tools cannot read; ``str(err)`` is the one line to show."""
+
+
+class TruncatedRecording(RecordingError):
+    """The file starts like MCAP but has no footer (recorder killed, disk full)."""
+
+
+def repaired_path(path: PathLike) -> Path:
+    """Where ``ct_repair PATH`` writes by default: ``NAME.repaired.mcap`` next to it."""
+    src = Path(path)
+    stem = src.name[:-5] if src.name.endswith('.mcap') else src.name
+    return src.with_name(stem + '.repaired.mcap')
+
+
+def repair_hint(path: PathLike) -> str:
+    return f'`ct_repair {path}` writes {repaired_path(path)} with every complete message'
+
+
+def check_recording(path: PathLike) -> Path:
+    """``path`` as a Path if it is a complete MCAP file (magic at both ends).
+
+    Raises:
+        RecordingError: missing, a directory, empty, or not MCAP.
+        TruncatedRecording: MCAP magic at the start but no footer at the end.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise RecordingError(f'{p}: no such file')
+    if not p.is_file():
+        raise RecordingError(f'{p}: not a file')
+    size = p.stat().st_size
+    with open(p, 'rb') as f:
+        head = f.read(len(MAGIC))
+        f.seek(max(0, size - len(MAGIC)))
+        tail = f.read(len(MAGIC))
+    if head != MAGIC:
+        what = 'empty' if size == 0 else 'not an MCAP file (no MCAP magic at its start)'
+        raise RecordingError(f'{p}: {what}')
+    if size < 2 * len(MAGIC) or tail != MAGIC:
+        raise TruncatedRecording(
+            f'{p}: truncated MCAP file (no footer: the recorder was killed or the disk filled); '
+            + repair_hint(p))
+    return p
+
+
+def damaged(path: PathLike, err: BaseException) -> RecordingError:
+    """The RecordingError for a complete-looking file that failed while being read."""
+    why = f'{type(err).__name__}: {err}' if str(err) else type(err).__name__
+    return RecordingError(f'{path}: damaged MCAP file ({why}); ' + repair_hint(path))
 
 
 def encode_metadata(values: Mapping[str, Any]) -> dict[str, str]:

@@ -256,6 +256,7 @@ def make_recorder_node(**node_kwargs: Any) -> Any:
             self.create_timer(p('flush_period_s').value, self._flush)
             self.create_timer(p('discovery_period_s').value, self._discover)
             self.create_timer(1.0, self._publish_diagnostics)
+            self._seen_publishers: dict[str, set[str]] = {}  # topic -> publishing nodes seen
             self._discover()
             self.get_logger().info(f'recording to {self.sink.path}')
 
@@ -322,7 +323,17 @@ def make_recorder_node(**node_kwargs: Any) -> Any:
             self.sink.flush()
             self._last_flush = time.monotonic()
 
+        def _note_publishers(self) -> None:
+            """Remember every node that published on a recorded topic (the ``end`` record's
+            ``publishers``: a report can then say that a topic had a second publisher)."""
+            for topic in self._subs:
+                seen = self._seen_publishers.setdefault(topic, set())
+                for info in self.get_publishers_info_by_topic(topic):
+                    ns = info.node_namespace.rstrip('/')
+                    seen.add(f'{ns}/{info.node_name}')
+
         def _publish_diagnostics(self) -> None:
+            self._note_publishers()
             DiagnosticArray, DiagnosticStatus, KeyValue = self._diag
             arr = DiagnosticArray()
             arr.header.stamp = self.get_clock().now().to_msg()
@@ -350,15 +361,23 @@ def make_recorder_node(**node_kwargs: Any) -> Any:
             for sub in list(self._subs.values()):
                 self.destroy_subscription(sub)
             self._subs.clear()
+            try:
+                self._note_publishers()
+            except Exception:  # noqa: BLE001 - the context may be gone after a signal
+                pass
             self.sink.add_metadata('end', {
                 'end_time_ns': time.time_ns(),
                 'message_counts': dict(self.sink.message_counts),
-                'byte_counts': dict(self.sink.byte_counts)})
+                'byte_counts': dict(self.sink.byte_counts),
+                'publishers': {t: sorted(p) for t, p in sorted(self._seen_publishers.items())}})
             self.sink.close()
+            counts = self.sink.message_counts
+            silent = sorted(t for t, n in counts.items() if n == 0)
             # print, not the logger: after SIGINT the context (and /rosout) is gone
-            print(f'[recorder] wrote {sum(self.sink.message_counts.values())} messages on '
-                  f'{len(self.sink.message_counts)} topics to {self.sink.path}',
-                  file=sys.stderr, flush=True)
+            print(f'[recorder] wrote {sum(counts.values())} messages on '
+                  f'{len(counts) - len(silent)} topics to {self.sink.path}'
+                  + (f' ({len(silent)} more subscribed, no message: {", ".join(silent)})'
+                     if silent else ''), file=sys.stderr, flush=True)
 
     return Recorder()
 

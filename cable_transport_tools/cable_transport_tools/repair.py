@@ -25,6 +25,8 @@ from mcap.records import Attachment, Channel, Footer, Header, Message, Metadata,
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
 
+from .mcap_io import repaired_path
+
 PathLike = str | os.PathLike[str]
 
 
@@ -194,8 +196,7 @@ def main(argv: list[str] | None = None) -> int:
     elif args.output:
         dst = Path(args.output)
     else:
-        stem = src.name[:-5] if src.name.endswith('.mcap') else src.name
-        dst = src.with_name(stem + '.repaired.mcap')
+        dst = repaired_path(src)
     try:
         report = repair(src, dst, compression=args.compression)
     except ValueError as err:

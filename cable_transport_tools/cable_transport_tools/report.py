@@ -8,7 +8,9 @@ The summary is computed from the MCAP alone (read back with ``mcap-ros2-support`
 - anchor error: TRUE UAV position at tick k against ``/uav{i}/anchor_reference`` of tick k;
 - tensions: desired (distributed) and the pseudoinverse baseline from ``/tensions``; slack
   events = taut -> slack transitions of the simulated cables;
-- real-time factor: sim time span / receive-time span of ``/sim/state_true``; latency: wall
+- real-time factor: sim time span / recorder receive-time span of ``/sim/state_true``, from
+  the first state to the last (the start-up before tick 0 is not in it; ``ct_demo``'s progress
+  lines say what they measure); latency: wall
   time from the simulator publishing ``/sim/state`` k to the arrival of the last UAV command
   of tick k, measured by sim_node (``/sim/applied_commands.latency_s``; ticks that advanced on
   the lockstep timeout are left out; real-time runs have no such figure, and then only the
@@ -17,6 +19,11 @@ The summary is computed from the MCAP alone (read back with ``mcap-ros2-support`
 
 A warm-up of ``warmup_s`` seconds (sim time) after the first reference is excluded from the
 error maxima and stated in the summary.
+
+Every figure comes from the messages the controllers accept (``runlog``: finite, unit
+quaternions, the team's size); the others are counted per topic and reason in
+``rejected_messages`` and printed. No figure is ever NaN: what cannot be computed is None
+("n/a"), with a note saying why when the cause is known.
 """
 
 from __future__ import annotations
@@ -32,6 +39,7 @@ import numpy as np
 
 from cable_transport.geometry import quat_to_rot, so3_exp, so3_log
 
+from .mcap_io import READ_ERRORS, RecordingError, check_recording, damaged
 from .runlog import RunLog, load_run, metadata_value
 
 Array = np.ndarray
@@ -126,7 +134,7 @@ def summarize(run: RunLog, warmup_s: float = 1.0) -> dict[str, Any]:
     t0 = float(t[ok][0]) + warmup_s if ok.any() else math.inf
     sel = ok & (t >= t0)
     anchors = anchor_errors(run)
-    anchor_max = [float(e[ts >= t0].max()) for ts, e in anchors.values() if (ts >= t0).any()]
+    anchor_max = [v for v in (_max(e[ts >= t0]) for ts, e in anchors.values()) if v is not None]
     lat = latencies_ms(run)
     sim_seconds = float(st.t[-1] - st.t[0]) if st is not None and len(st.t) > 1 else 0.0
     wall = float(st.log_ns[-1] - st.log_ns[0]) * 1e-9 if st is not None and len(st.t) > 1 else 0.0
@@ -182,8 +190,37 @@ def summarize(run: RunLog, warmup_s: float = 1.0) -> dict[str, Any]:
             "lockstep_timeouts", "realtime_overruns", "realtime_missed_ticks",
             "rejected_total", "stale_events") if k in run.sim_diagnostics},
         "topics": run.topics,
+        "rejected_messages": run.rejected,
+        "publishers": {t: p for t, p in run.publishers.items() if len(p) > 1},
+        "notes": _notes(run, ok),
     }
     return summary
+
+
+def _notes(run: RunLog, ok: Array) -> list[str]:
+    """Why figures are missing or to be read with care (plain sentences)."""
+    notes = []
+    st = run.state_true
+    if st is not None and len(st.t) and len(run.ref_t) and not ok.any():
+        notes.append(
+            f"no payload reference is stamped within the run's sim time ({st.t[0]:.2f}-"
+            f"{st.t[-1]:.2f} s; references {run.ref_t[0]:.2f}-{run.ref_t[-1]:.2f} s): was "
+            "teleop_node started without -p use_sim_time:=true?")
+    for topic, nodes in sorted(run.publishers.items()):
+        if len(nodes) > 1:
+            notes.append(f"{topic} had {len(nodes)} publishers ({', '.join(nodes)}); a "
+                         "recording does not say which sent a message: every accepted one is "
+                         "used, as the controllers use it")
+    return notes
+
+
+def rejected_text(rejected: dict[str, dict[str, int]]) -> str:
+    """'/payload/reference 300 (nonfinite 150, quaternion 150)' per topic, or 'none'."""
+    if not rejected:
+        return "none"
+    return "; ".join(
+        f"{t} {sum(r.values())} (" + ", ".join(f"{k} {n}" for k, n in sorted(r.items())) + ")"
+        for t, r in sorted(rejected.items()))
 
 
 def write_figures(run: RunLog, prefix: Path) -> list[Path]:
@@ -265,13 +302,15 @@ def format_table(s: dict[str, Any]) -> str:
     """Human-readable summary table."""
 
     def f(v: Any, scale: float = 1.0, unit: str = "", nd: int = 3) -> str:
-        return "n/a" if v is None else f"{v * scale:.{nd}f}{unit}"
+        if v is None or not math.isfinite(v):
+            return "n/a"
+        return f"{v * scale:.{nd}f}{unit}"
 
     lat = s.get("latency_ms") or {}
     rows = [
         ("scenario", str(s.get("scenario"))),
         ("sim time", f(s["sim_seconds"], unit=" s", nd=1)),
-        ("real-time factor", f(s["rtf"], nd=2)),
+        ("real-time factor (first to last state)", f(s["rtf"], nd=2)),
         ("control rate", f(s["control_rate_hz"], unit=" Hz", nd=0)),
         ("processes", str(s.get("processes")) + _scheduling_text(s.get("scheduling"))),
         ("max payload position error", f(s["max_pos_err_m"], 1e3, " mm", 2)),
@@ -285,7 +324,9 @@ def format_table(s: dict[str, Any]) -> str:
         ("slack events", str(s["slack_events"])),
         ("sim diagnostics", ", ".join(f"{k} {v}" for k, v in s["sim_diagnostics"].items())),
         ("latency state->last command", f"median {f(lat.get('median'), nd=2)} ms, p99 {f(lat.get('p99'), nd=2)} ms"),
+        ("rejected messages (not used)", rejected_text(s.get("rejected_messages") or {})),
     ]
+    rows += [("note", n) for n in s.get("notes") or []]
     w = max(len(r[0]) for r in rows)
     return "\n".join(f"  {k:<{w}}  {v}" for k, v in rows)
 
@@ -310,10 +351,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-figures", action="store_true", help="summary only")
     ap.add_argument("--warmup", type=float, default=1.0, help="seconds excluded from maxima")
     args = ap.parse_args(argv)
-    if not args.mcap.is_file():
-        print(f"ct_report: no such file: {args.mcap}", file=sys.stderr)
-        return 2
-    s = report(args.mcap, figures=not args.no_figures, warmup_s=args.warmup)
+    try:
+        check_recording(args.mcap)
+        try:
+            s = report(args.mcap, figures=not args.no_figures, warmup_s=args.warmup)
+        except READ_ERRORS as err:
+            raise damaged(args.mcap, err) from None
+    except RecordingError as err:
+        print(f"ct_report: {err}", file=sys.stderr)
+        return 1
     print(format_table(s))
     return 0
 

@@ -6,10 +6,18 @@ the file, so a run is checked by the same path any third-party tool takes.
 
 Arrays are indexed by simulation tick where the topic carries one (state, tensions, anchor
 references, commands) and by message order otherwise (reference, internal motion).
+
+Only what the controllers accept is kept: a message the consumers reject (a NaN or inf in a
+field they use, a payload reference whose orientation is not a unit quaternion, a state with
+another team size) is left out and counted in ``RunLog.rejected`` per topic and reason. The
+reference test is the controllers' own (``cable_transport_ros.validate``). A recording does not
+say which publisher sent a message, so a valid message from a second publisher is used, as the
+controllers use it; ``RunLog.publishers`` lists the publishers the recorder saw per topic.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,6 +25,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from cable_transport_ros.validate import reference_problem
 
 from .mcap_io import read_metadata
 
@@ -27,6 +37,10 @@ _UAV_TOPIC = re.compile(r"^/uav(\d+)/(anchor_reference|command)$")
 
 def _stamp(h: Any) -> float:
     return float(h.stamp.sec) + 1e-9 * float(h.stamp.nanosec)
+
+
+def _xyz(v: Any) -> list[float]:
+    return [v.x, v.y, v.z]
 
 
 def _pos(p: Any) -> list[float]:
@@ -79,14 +93,36 @@ class RunLog:
     fresh_commands: dict[int, int] = field(default_factory=dict)  # tick -> UAVs with a fresh command
     topics: dict[str, int] = field(default_factory=dict)  # message count per topic
     sim_diagnostics: dict[str, str] = field(default_factory=dict)  # last /sim/diagnostics
+    rejected: dict[str, dict[str, int]] = field(default_factory=dict)  # topic -> reason -> count
+    publishers: dict[str, list[str]] = field(default_factory=dict)  # topic -> nodes (ct_record)
 
 
-def _series(rows: list[tuple[int, float, int, Any]]) -> StateSeries | None:
+def _finite(values: Any) -> bool:
+    return all(math.isfinite(float(v)) for v in values)
+
+
+def _body_finite(b: Any) -> bool:
+    return _finite(_pos(b.pose) + _quat_wxyz(b.pose))
+
+
+def state_problem(msg: Any) -> str | None:
+    """Why a SystemState is left out (None: kept): a non-finite pose or cable value."""
+    if not (_body_finite(msg.payload) and all(_body_finite(u) for u in msg.uavs)
+            and _finite(msg.cable_tension) and _finite(msg.cable_residual)):
+        return "nonfinite"
+    return None
+
+
+def _series(rows: list[tuple[int, float, int, Any]], rejected: dict[str, int]
+            ) -> StateSeries | None:
     if not rows:
         return None
     rows.sort(key=lambda r: r[0])
-    m = len(rows[0][3].uavs)
+    sizes = [len(r[3].uavs) for r in rows]
+    m = max(set(sizes), key=sizes.count)  # the team size of most states
     keep = [r for r in rows if len(r[3].uavs) == m]
+    if len(keep) < len(rows):
+        rejected["team_size"] = rejected.get("team_size", 0) + len(rows) - len(keep)
     msgs = [r[3] for r in keep]
     return StateSeries(
         tick=np.array([r[0] for r in keep], dtype=np.int64),
@@ -118,19 +154,32 @@ def load_run(path: str | Path) -> RunLog:
     fresh: dict[int, int] = {}
     wanted = {"/sim/state_true", "/sim/state", "/payload/reference", "/tensions",
               "/sim/diagnostics", "/anchor_references", "/sim/applied_commands"}
+    rejected: dict[str, dict[str, int]] = {}
+
+    def reject(topic: str, why: str | None) -> bool:
+        if why is not None:
+            per = rejected.setdefault(topic, {})
+            per[why] = per.get(why, 0) + 1
+        return why is not None
+
     for m in read_ros2_messages(str(path)):
         topic = m.channel.topic
         counts[topic] = counts.get(topic, 0) + 1
         msg = m.ros_msg
-        if topic == "/sim/state_true":
-            st_true.append((int(msg.tick), _stamp(msg.header), int(m.log_time_ns), msg))
-        elif topic == "/sim/state":
-            st_meas.append((int(msg.tick), _stamp(msg.header), int(m.log_time_ns), msg))
+        if topic in ("/sim/state_true", "/sim/state"):
+            if not reject(topic, state_problem(msg)):
+                rows = st_true if topic == "/sim/state_true" else st_meas
+                rows.append((int(msg.tick), _stamp(msg.header), int(m.log_time_ns), msg))
         elif topic == "/payload/reference":
-            ref.append((_stamp(msg.header), msg))
+            if not reject(topic, reference_problem(msg)):
+                ref.append((_stamp(msg.header), msg))
         elif topic == "/tensions":
-            ten.append((int(msg.tick), _stamp(msg.header), msg))
+            if not reject(topic, None if _finite(msg.tension) else "nonfinite"):
+                ten.append((int(msg.tick), _stamp(msg.header), msg))
         elif topic == "/anchor_references":
+            if reject(topic, None if all(_finite(_xyz(a.position)) for a in msg.anchors)
+                      else "nonfinite"):
+                continue
             for a in msg.anchors:
                 p = a.position
                 anchor.setdefault(int(a.uav_id), {})[int(msg.tick)] = np.array([p.x, p.y, p.z])
@@ -145,6 +194,8 @@ def load_run(path: str | Path) -> RunLog:
             mt = _UAV_TOPIC.match(topic)
             if mt and mt.group(2) == "anchor_reference":
                 p = msg.position
+                if reject(topic, None if _finite(_xyz(p)) else "nonfinite"):
+                    continue
                 anchor.setdefault(int(mt.group(1)), {})[int(msg.tick)] = np.array([p.x, p.y, p.z])
             elif mt:
                 cmd_ns.setdefault(int(msg.tick), {})[int(mt.group(1))] = int(m.log_time_ns)
@@ -156,11 +207,13 @@ def load_run(path: str | Path) -> RunLog:
 
     m_cables = len(ten[0][2].tension) if ten else 0
     ten_ok = [r for r in ten if len(r[2].tension) == m_cables]
+    metadata = read_metadata(path)
+    publishers = metadata.get("end", {}).get("publishers") or {}
     return RunLog(
         path=path,
-        metadata=read_metadata(path),
-        state_true=_series(st_true),
-        state_meas=_series(st_meas),
+        metadata=metadata,
+        state_true=_series(st_true, rejected.setdefault("/sim/state_true", {})),
+        state_meas=_series(st_meas, rejected.setdefault("/sim/state", {})),
         ref_t=np.array([r[0] for r in ref]),
         ref_p=np.array([_pos(r[1].pose) for r in ref]).reshape(-1, 3),
         ref_q=np.array([_quat_wxyz(r[1].pose) for r in ref]).reshape(-1, 4),
@@ -181,6 +234,8 @@ def load_run(path: str | Path) -> RunLog:
         fresh_commands=fresh,
         topics=counts,
         sim_diagnostics=sim_diag,
+        rejected={t: r for t, r in rejected.items() if r},
+        publishers={str(t): list(v) for t, v in publishers.items()} if isinstance(publishers, dict) else {},
     )
 
 

@@ -32,6 +32,7 @@ from cable_transport_tools.repair import repair  # noqa: E402
 pytestmark = pytest.mark.integration
 
 PUB = [sys.executable, str(HERE / '_pub_recording.py')]
+PUB_NODE = '/rec_test_pub'
 RECORD = [sys.executable, '-m', 'cable_transport_tools.recorder']
 REPAIR = [sys.executable, '-m', 'cable_transport_tools.repair']
 
@@ -132,6 +133,11 @@ def test_clean_stop_records_everything_readable_by_two_decoders(ros_process, tmp
     assert meta['run']['operator'] == 'ci'
     assert meta['run']['ros_domain_id'] == int(os.environ['ROS_DOMAIN_ID'])
     assert meta['end']['message_counts']['/rec/state'] == count
+    # who published (a report names a topic's second publisher)
+    assert meta['end']['publishers']['/rec/state'] == [PUB_NODE]
+    # topics it subscribed to that never delivered are not counted as recorded topics
+    written = {t for t, n in meta['end']['message_counts'].items() if n}
+    assert f'on {len(written)} topics' in rec.stderr(), rec.stderr()
 
 
 def test_sigkill_loses_at_most_half_a_second_and_repairs(ros_process, tmp_path) -> None:

@@ -1,0 +1,113 @@
+"""The run tools on files they did not write (mcap_ros2.writer, see _run_files.py) and on bad
+input: one clear line and a non-zero exit, never a traceback (issue 13)."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _run_files import write_run  # noqa: E402
+
+from cable_transport_ros.validate import quaternion_problem, reference_problem  # noqa: E402
+from cable_transport_tools import mcap_io  # noqa: E402
+from cable_transport_tools.report import format_table, main as report_main, report  # noqa: E402
+
+pytestmark = pytest.mark.node
+
+
+@pytest.fixture(scope='module')
+def runs(tmp_path_factory) -> dict[str, Path]:
+    d = tmp_path_factory.mktemp('runs')
+    good = write_run(d / 'good.mcap', metadata={'run': {'scenario': '"synthetic"'}})
+    pubs = {'/payload/reference': ['/rogue', '/teleop_node'], '/tensions': ['/tension_distributor']}
+    bad = write_run(d / 'bad.mcap', bad_references=True,
+                    metadata={'end': {'publishers': json.dumps(pubs)}})
+    data = good.read_bytes()
+    cut = d / 'cut.mcap'
+    cut.write_bytes(data[:len(data) // 2])
+    junk = d / 'junk.mcap'
+    junk.write_text('root:x:0:0:root:/root:/bin/bash\n')
+    return {'good': good, 'bad': bad, 'cut': cut, 'junk': junk, 'dir': d}
+
+
+def test_reference_validation_is_the_controllers(runs) -> None:
+    assert quaternion_problem(0.0, 0.0, 0.0, 1.0) is None
+    assert quaternion_problem(0.0, 0.6, 0.0, 0.8) is None
+    assert quaternion_problem(0.0, 0.0, 0.0, 0.0) == 'quaternion'
+    assert quaternion_problem(0.0, 0.0, 0.0, 1.01) == 'quaternion'
+    assert quaternion_problem(0.0, 0.0, 0.0, float('nan')) == 'nonfinite'
+    # on the objects mcap-ros2-support decodes from a recording (what ct_report sees)
+    got = [reference_problem(m) for _, _, m in mcap_io.read_messages(runs['bad'], '/payload/reference')]
+    assert got[:3] == [None, 'nonfinite', 'quaternion'] and len(got) == 450
+
+
+def test_report_uses_only_what_the_controllers_accept(runs) -> None:
+    """Before: 1000.00 mm of payload error and 'nan mm' of anchor error for a run whose
+    accepted references were 1.3 mm away; now the same figures as the clean run, and the
+    rejected messages counted and printed."""
+    clean = report(runs['good'], figures=False)
+    s = report(runs['bad'], figures=False)
+    assert s['max_pos_err_m'] == pytest.approx(0.0013, abs=1e-6)
+    assert s['max_anchor_err_m'] == pytest.approx(0.001, abs=1e-6)
+    for key in ('max_pos_err_m', 'max_rot_err_deg', 'max_anchor_err_m', 'tension_min_N'):
+        assert s[key] == pytest.approx(clean[key], abs=1e-9), key
+    assert s['rejected_messages'] == {'/payload/reference': {'nonfinite': 150, 'quaternion': 150},
+                                      '/anchor_references': {'nonfinite': 1}}
+    assert clean['rejected_messages'] == {}
+    table = format_table(s)
+    assert 'nan' not in table.lower()
+    assert '/payload/reference 300 (nonfinite 150, quaternion 150)' in table
+    json.dumps(s, allow_nan=False)  # no NaN anywhere in the summary either
+    # the recorder's list of publishers: a second one on a topic is said
+    assert s['publishers'] == {'/payload/reference': ['/rogue', '/teleop_node']}
+    assert '/payload/reference had 2 publishers (/rogue, /teleop_node)' in table
+
+
+def test_report_says_why_a_wall_time_reference_gives_no_error(tmp_path) -> None:
+    """teleop_node without use_sim_time stamps references in wall time: every error was n/a
+    with no reason given."""
+    import _run_files
+
+    path = tmp_path / 'wall.mcap'
+    orig = _run_files._reference
+
+    def wall_stamped(t, tick, p, q=(0.0, 0.0, 0.0, 1.0), vx=0.0):
+        msg = orig(t, tick, p, q, vx)
+        msg['header']['stamp']['sec'] += 1_765_000_000
+        return msg
+
+    _run_files._reference = wall_stamped
+    try:
+        write_run(path, ticks=50)
+    finally:
+        _run_files._reference = orig
+    s = report(path, figures=False)
+    assert s['max_pos_err_m'] is None
+    assert any('use_sim_time:=true' in n for n in s['notes'])
+    assert 'use_sim_time:=true' in format_table(s)
+
+
+@pytest.mark.parametrize('case, expect', [
+    ('junk', 'not an MCAP file'),
+    ('cut', 'truncated MCAP file'),
+    ('missing', 'no such file'),
+    ('dir', 'not a file'),
+])
+def test_report_bad_input_is_one_line_and_exit_1(runs, case, expect, capsys) -> None:
+    path = runs.get(case, runs['dir'] / 'missing.mcap')
+    assert report_main([str(path), '--no-figures']) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and expect in err, err
+    if case == 'cut':
+        assert f'ct_repair {path}' in err and 'cut.repaired.mcap' in err
+
+
+def test_report_console_script_on_a_non_mcap_file_has_no_traceback(runs) -> None:
+    exe = Path(sys.prefix) / 'bin' / 'ct_report'
+    p = subprocess.run([str(exe), str(runs['junk'])], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 1 and 'Traceback' not in p.stderr
+    assert p.stderr.strip() == f'ct_report: {runs["junk"]}: not an MCAP file (no MCAP magic at its start)'
