@@ -159,7 +159,10 @@ def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | N
         for i in range(sc.num_uavs):
             out.append((f"uav_controller_{i}",
                         args("uav_controller", ctl, {"uav_id": i}, node_name=f"uav_controller_{i}")))
-    out.append(("teleop_node", args("teleop_node", _files(cfg, "teleop.yaml"), {"use_sim_time": True})))
+    # control_rate_hz: PayloadReference.tick is then the simulator tick (GRAPH_CONTRACT.md)
+    out.append(("teleop_node", args("teleop_node", _files(cfg, "teleop.yaml"),
+                                    {"use_sim_time": True,
+                                     "control_rate_hz": float(sc.control_rate_hz)})))
     if sc.joy_script is not None:
         out.append(("joy_player", args("joy_player", [], {"use_sim_time": True,
                                                            "script": str(sc.joy_script)})))

@@ -3,6 +3,7 @@
 teleop_node:
   ros__parameters:
     rate_hz: 100.0                 # reference rate [Hz] on the node clock (sim time)
+    control_rate_hz: 100.0         # sim_node's control_rate_hz: PayloadReference.tick = round(stamp * it)
     frame_id: world
     initial_pose_from_state: true  # start at the payload pose of the first /sim/state
     initial_position: [0.0, 0.0, 0.0]   # used only if initial_pose_from_state is false [m]

@@ -74,13 +74,20 @@ def seconds_to_time(t: float) -> Time:
     return Time(sec=int(sec), nanosec=nsec)
 
 
-def reference_to_msg(state: FilterState, stamp: Time, frame_id: str) -> PayloadReference:
+def sim_tick(t: float, control_rate_hz: float) -> int:
+    """The simulator tick k whose time t_k = k / control_rate_hz is ``t`` [s] (nearest)."""
+    return max(0, int(round(t * control_rate_hz)))
+
+
+def reference_to_msg(state: FilterState, stamp: Time, frame_id: str,
+                     tick: int | None = None) -> PayloadReference:
     """Filter state -> cable_transport_msgs/PayloadReference (twist and accel in world), as a
-    light object of the same fields (cable_transport_ros.cdr; ``.to_msg()`` converts)."""
+    light object of the same fields (cable_transport_ros.cdr; ``.to_msg()`` converts).
+    ``tick``: the simulator tick it was computed for (default: the filter's own tick count)."""
     msg = fast_class(PayloadReference)()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
-    msg.tick = int(state.tick)
+    msg.tick = int(state.tick if tick is None else tick)
     msg.pose = core_to_pose(state.p_W, state.R_WL)
     v, a = state.v, state.a
     msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z = (float(x) for x in v[:3])

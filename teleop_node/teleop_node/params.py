@@ -23,6 +23,9 @@ _LIMIT_RANGE = (1e-6, 100.0)
 _PARAMS: List[Tuple[str, Any, str, Optional[Tuple[float, float]]]] = [
     ("rate_hz", 100.0, "Reference publication rate [Hz] (timer on the node clock; sim time "
      "with use_sim_time)", (1.0, 1000.0)),
+    ("control_rate_hz", 100.0, "The simulator's control rate [Hz] (sim_node's control_rate_hz): "
+     "PayloadReference.tick = round(stamp * control_rate_hz), the simulator tick whose time "
+     "the reference was computed at (with use_sim_time)", (1.0, 2000.0)),
     ("frame_id", "world", "header.frame_id of the published messages", None),
     ("initial_pose_from_state", True, "Initialise the reference at the payload pose of the "
      "first /sim/state (else from initial_position/initial_rpy)", None),
@@ -55,6 +58,7 @@ _PARAMS: List[Tuple[str, Any, str, Optional[Tuple[float, float]]]] = [
 @dataclass(frozen=True)
 class TeleopConfig:
     rate_hz: float
+    control_rate_hz: float
     frame_id: str
     initial_pose_from_state: bool
     initial_p_W: np.ndarray
@@ -132,7 +136,8 @@ def declare_and_load(node: Node) -> TeleopConfig:
         if len(values[name]) != 3:
             raise ConfigError(name, f"expected 3 values, got {len(values[name])}")
     return TeleopConfig(
-        rate_hz=float(values["rate_hz"]), frame_id=str(values["frame_id"]),
+        rate_hz=float(values["rate_hz"]), control_rate_hz=float(values["control_rate_hz"]),
+        frame_id=str(values["frame_id"]),
         initial_pose_from_state=bool(values["initial_pose_from_state"]),
         initial_p_W=np.asarray(values["initial_position"], dtype=float),
         initial_R_WL=rpy_to_rot(np.asarray(values["initial_rpy"], dtype=float)),

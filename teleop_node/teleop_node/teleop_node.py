@@ -8,7 +8,11 @@ Subscribes ``/joy`` (sensor_msgs/Joy), ``/teleop/cmd_vel`` (geometry_msgs/Twist,
 the publisher is trusted, the watchdog still applies) and ``/sim/state`` (only until the first
 state gives the initial reference pose). Publishes ``/payload/reference`` at ``rate_hz``,
 ``/internal_motion`` on change and at 1 Hz, ``/teleop/diagnostics`` at 1 Hz.
-``PayloadReference.tick`` counts the filter's ticks.
+``PayloadReference.tick`` is the simulator tick the reference was computed for:
+round(stamp * ``control_rate_hz``), i.e. k with t_k = stamp on the simulator's /clock
+(docs/GRAPH_CONTRACT.md, "Pairing topics"). Run it with ``-p use_sim_time:=true`` next to
+sim_node: on the wall clock its stamps are not sim time, and it says so when the first
+/sim/state shows the difference.
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from teleop_node.qos import (QOS_CMD_VEL, QOS_DIAGNOSTICS, QOS_INTERNAL_MOTION, 
                              QOS_REFERENCE, QOS_STATE)
 
 THROTTLE_S = 2.0
+WALL_VS_SIM_S = 86400.0  # [s] state stamp this far from the node clock: not the same clock
 
 
 class TeleopNode(Node):
@@ -52,6 +57,7 @@ class TeleopNode(Node):
         self._init_pose = None if self.cfg.initial_pose_from_state else (
             self.cfg.initial_p_W, self.cfg.initial_R_WL)
         self.rejected = {"joy": 0, "cmd_vel": 0, "state": 0}
+        self.clock_mismatch = False  # the first /sim/state was stamped on another clock
         self.accepted = {"joy": 0, "cmd_vel": 0}
 
         self._ref_pub = fast_publisher(self, PayloadReference, "/payload/reference", QOS_REFERENCE)
@@ -104,6 +110,13 @@ class TeleopNode(Node):
             return
         self.destroy_subscription(self._state_sub)  # only needed once (few deliveries per tick)
         self._state_sub = None
+        t_state = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        self.clock_mismatch = abs(self._now() - t_state) > WALL_VS_SIM_S
+        if self.clock_mismatch:
+            self.get_logger().warning(
+                f"/sim/state is stamped {t_state:.2f} s but this node's clock reads "
+                f"{self._now():.2f} s: references are not in sim time; start teleop_node with "
+                "-p use_sim_time:=true next to sim_node")
 
     # ------------------------------------------------------------------ outputs
     def _on_tick(self) -> None:
@@ -119,8 +132,9 @@ class TeleopNode(Node):
             if new is self._state:  # clock did not advance
                 return
             self._state = new
-        self._ref_pub.publish(conv.reference_to_msg(self._state, conv.seconds_to_time(now),
-                                                    self.cfg.frame_id))
+        self._ref_pub.publish(conv.reference_to_msg(
+            self._state, conv.seconds_to_time(now), self.cfg.frame_id,
+            tick=conv.sim_tick(now, self.cfg.control_rate_hz)))
 
     def _publish_internal_motion(self) -> None:
         js = self._joy_state

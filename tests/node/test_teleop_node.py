@@ -132,8 +132,8 @@ def test_joy_moves_reference_in_commanded_direction_within_limits(graph):
     assert d[0] > 0.3 and d[2] < -0.3 and abs(d[1]) < 1e-9
     assert _lin(refs[-1])[0] > 0.0 and _lin(refs[-1])[2] < 0.0
     assert node.accepted['joy'] > 0 and node.rejected['joy'] == 0
-    ticks = [r.tick for r in refs]
-    assert ticks == sorted(ticks) and len(set(ticks)) == len(ticks)
+    ticks = [r.tick for r in refs]   # wall clock here: the stamp in control periods
+    assert ticks == sorted(ticks)
 
     # release the dead-man: the reference decelerates and holds
     def released():
@@ -188,7 +188,7 @@ def test_twist_input_in_payload_frame_and_watchdog(graph):
 
 def test_initial_pose_from_sim_state(graph):
     _, ex, make, pilot = graph
-    make(initial_pose_from_state=True)
+    node = make(initial_pose_from_state=True)
     assert not spin_until(ex, lambda: len(pilot.refs) > 0, 0.5)  # waits for a state
     st = SystemState()
     st.payload.pose = conv.core_to_pose(np.array([0.5, -0.5, 1.5]), rpy_to_rot(np.array([0.1, 0.2, 0.3])))
@@ -201,6 +201,8 @@ def test_initial_pose_from_sim_state(graph):
     assert np.allclose(_pos(pilot.refs[0]), [0.5, -0.5, 1.5])
     _, R = conv.pose_to_core(pilot.refs[0].pose)
     assert np.allclose(R, rpy_to_rot(np.array([0.1, 0.2, 0.3])), atol=1e-12)
+    # wall clock here, a state stamped 0 s: the node warns that it needs use_sim_time:=true
+    assert node.clock_mismatch
 
 
 def test_internal_motion_buttons_publish_on_change(graph):
@@ -221,12 +223,12 @@ def test_internal_motion_buttons_publish_on_change(graph):
 
 def test_timer_follows_sim_clock(graph):
     _, ex, make, pilot = graph
-    make(use_sim_time=True, rate_hz=100.0)
+    make(use_sim_time=True, rate_hz=100.0, control_rate_hz=200.0)
     assert not spin_until(ex, lambda: len(pilot.refs) > 0, 0.3)  # no /clock: no output
     t = [5.0]
 
     def advance():
-        t[0] += 0.01
+        t[0] += 0.005 * (1 + len(pilot.refs) % 2)   # /clock at the sim's 200 Hz ticks, or not
         c = Clock()
         c.clock = conv.seconds_to_time(t[0])
         pilot.clock.publish(c)
@@ -236,6 +238,10 @@ def test_timer_follows_sim_clock(graph):
     stamps = [r.header.stamp.sec + r.header.stamp.nanosec * 1e-9 for r in pilot.refs]
     assert all(s >= 5.0 for s in stamps) and stamps == sorted(stamps)
     assert stamps[-1] <= t[0] + 1e-9
+    # issue 13: tick = the simulator tick the reference was computed for (t_k = k / 200 Hz),
+    # not the teleop timer's own count (a user pairing by tick was off by a metre)
+    assert [r.tick for r in pilot.refs] == [round(s * 200.0) for s in stamps]
+    assert pilot.refs[0].tick >= 1000
 
 
 def test_bad_parameter_raises_config_error_naming_it():
