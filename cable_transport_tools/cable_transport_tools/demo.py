@@ -112,6 +112,18 @@ class _Progress:
         self.ctx.try_shutdown()
 
 
+def _progress_line(name: str, sim: float, duration: float, wall: float, wall_before: float,
+                   sim_before: float) -> str:
+    """One progress line. Its real-time factor is the recent one (sim time over wall time since
+    the previous line); the summary's is the whole run's from the first state to the last.
+    Neither counts the start-up before tick 0, which the line shows as such."""
+    head = f"  {name}: sim {sim:7.1f} / {duration:.0f} s ({100.0 * sim / duration:5.1f} %), wall {wall:6.1f} s"
+    if sim <= 0.0:
+        return head + ", starting up (controllers, then sim_node)"
+    rtf = (sim - sim_before) / max(wall - wall_before, 1e-9)
+    return head + f", real-time factor {rtf:.2f} over the last {wall - wall_before:.0f} s"
+
+
 def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                  duration_s: float | None = None, mode: str | None = None,
                  domain_id: int | None = None, figures: bool = True,
@@ -163,7 +175,7 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                               f"{READY_TIMEOUT_S:.0f} s; starting the simulator anyway", flush=True)
                 p = procs.start(name, argv)
                 scheduling[name] = _schedule(name, p.pid, realtime)
-            last_print = 0.0
+            last_print, last_sim = 0.0, 0.0
             tty = sys.stdout.isatty()
             while True:
                 progress.spin(0.5)
@@ -182,13 +194,10 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                     status = f"wall-clock timeout after {wall:.0f} s"
                     break
                 if not quiet and wall - last_print >= (1.0 if tty else 10.0):
-                    last_print = wall
-                    pct = 100.0 * progress.sim_time / duration
-                    lead = "\r" if tty else ""
-                    print(f"{lead}  {sc.name}: sim {progress.sim_time:7.1f} / "
-                          f"{duration:.0f} s ({pct:5.1f} %), wall {wall:6.1f} s, "
-                          f"rtf {progress.sim_time / max(wall, 1e-9):.2f}",
-                          end="" if tty else "\n", flush=True)
+                    print(("\r" if tty else "") + _progress_line(
+                        sc.name, progress.sim_time, duration, wall, last_print, last_sim),
+                        end="" if tty else "\n", flush=True)
+                    last_print, last_sim = wall, progress.sim_time
             if not quiet and tty:
                 print()
             time.sleep(0.5)  # let the recorder take the last messages

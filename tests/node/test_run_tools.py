@@ -111,3 +111,16 @@ def test_report_console_script_on_a_non_mcap_file_has_no_traceback(runs) -> None
     p = subprocess.run([str(exe), str(runs['junk'])], capture_output=True, text=True, timeout=60)
     assert p.returncode == 1 and 'Traceback' not in p.stderr
     assert p.stderr.strip() == f'ct_report: {runs["junk"]}: not an MCAP file (no MCAP magic at its start)'
+
+
+def test_progress_line_says_what_its_real_time_factor_measures(tmp_path) -> None:
+    """Before: 'rtf 0.13' at the end of a run whose summary said 1.96, the start-up (50 s of a
+    cold start) counted in the line and not in the summary, neither saying so."""
+    from cable_transport_tools.demo import _progress_line
+
+    assert _progress_line('B', 0.0, 8.0, 41.7, 31.7, 0.0).endswith(
+        'starting up (controllers, then sim_node)')
+    line = _progress_line('B', 30.0, 118.0, 40.0, 30.0, 15.0)
+    assert line.endswith('real-time factor 1.50 over the last 10 s')
+    assert 'real-time factor (first to last state)' in format_table(
+        report(write_run(tmp_path / 'r.mcap', ticks=20), figures=False))
