@@ -53,7 +53,7 @@ class PlanResult:
     aligned: bool
     J: float
     J_path: float
-    phi0: float
+    phi0: float | None
     t: Array
     phi: Array
     phidot: Array
@@ -142,13 +142,12 @@ def plan(prob: PlanProblem, keep_stage: bool = False) -> PlanResult:
     timing["dp_s"] = time.perf_counter() - t2
     t3 = time.perf_counter()
     K, na, ng = prob.K, prob.team.n_a, prob.team.n_g
-    nan6 = np.full((K, 6), np.nan)
-    if not res.ok:
+    if not res.ok:  # a status, with empty paths (no NaN)
         timing["path_s"] = time.perf_counter() - t3
+        e1, e2 = np.zeros(0), np.zeros((0, 6))
         return PlanResult("infeasible", prob.name, (prob.n_phi, prob.n_phidot), grid.aligned, float("inf"),
-                          float("inf"), float("nan"), tk, res.phi, res.phidot, np.full(K, np.nan),
-                          np.full((K, na), np.nan), np.full((K, 6 * ng), np.nan), nan6, nan6, nan6,
-                          np.full(K, np.nan), sc.volume, time.perf_counter() - t0, timing,
+                          float("inf"), None, tk, e1, e1, e1, np.zeros((0, na)), np.zeros((0, 6 * ng)),
+                          e2, e2, e2, e1, sc.volume, time.perf_counter() - t0, timing,
                           sc if keep_stage else None, res.J_start)
     # the load split along the path, solved at the path's exact phi (off-grid on non-aligned grids)
     on_grid = np.abs((res.phi - grid.phi[0]) / grid.h - np.round((res.phi - grid.phi[0]) / grid.h)) < 1e-9
