@@ -2,7 +2,7 @@
 
 Schema (``config/plan_case1.yaml`` is the paper's first case study)::
 
-    team: hetero_sec4.yaml        # a HeteroTeam YAML, relative to this file (or absolute)
+    team: hetero_sec4.yaml        # a HeteroTeam YAML: absolute, next to this file, or packaged
     weights: [0.9, 0.1, 0.0]      # gamma_1, gamma_2, gamma_3 of (29)
     volume: {kind: force_normalized, length: 0.3}   # V(D), see planning.zonotope
     T: 0.05                       # [s] sample time of (31)
@@ -139,7 +139,9 @@ def problem_from_dict(d: Mapping[str, Any], base: Path = CONFIG_DIR) -> PlanProb
     if "team" not in d:
         raise ConfigError("team", "missing (path of a team YAML)")
     tp = Path(str(d["team"]))
-    team = load_hetero_team(tp if tp.is_absolute() else base / tp)
+    if not tp.is_absolute():  # next to the problem file, else a packaged team (config/)
+        tp = base / tp if (base / tp).exists() or not (CONFIG_DIR / tp).exists() else CONFIG_DIR / tp
+    team = load_hetero_team(tp)
     wts = d.get("weights")
     if not isinstance(wts, (list, tuple)) or len(wts) != 3:
         raise ConfigError("weights", f"needs three numbers [gamma_1, gamma_2, gamma_3], got {wts!r}")
