@@ -36,13 +36,14 @@ from cable_transport_ros.fastio import fast_publisher, fast_subscription
 from cable_transport_ros.validate import reference_problem
 
 from . import conversions as cv
+from .params import (ANCHOR_FIXED_SPECS, MODES, anchor_reference_specs,
+                     anchor_settable_specs)
 from .common import (subscription_qos, QOS_CONTROL, QOS_LATCHED, TOPIC_ANCHOR_ARRAY,
                      TOPIC_INTERNAL_MOTION, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TENSIONS,
                      NodeHealth, ParamSpec, ReferenceTracker, TickJoin, declare_params,
-                     diagnostics_spec, load_team_param, on_set_validator, run_node,
+                     diagnostics_spec, load_team_param, node_help, on_set_validator, run_node,
                      topic_anchor_reference)
 
-MODES = tuple(m.name.lower() for m in InternalMotionMode)
 MAX_DT = 0.1  # [s] longest integration step of the formation (a gap in ticks is not integrated blindly)
 
 
@@ -52,20 +53,8 @@ class AnchorReferenceNode(Node):
     def __init__(self, node_name: str = 'anchor_reference', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self.team = load_team_param(self)
-        self._specs = [
-            ParamSpec('internal_motion_mode', 'rigid_with_payload', 'initial internal motion', choices=MODES),
-            ParamSpec('alpha', 0.0, 'shrink (> 0) / bloom (< 0) rate of eq. (29) [rad/s]', range=(-10.0, 10.0)),
-            ParamSpec('alpha_rate_max', 0.2, 'ramp of the applied alpha toward the command [rad/s^2]',
-                      range=(1e-3, 1e3)),
-            ParamSpec('reference_timeout_s', 0.5,
-                      'reference older than this [s, sim time] -> hold last pose, zero twist (0 = never)',
-                      range=(0.0, 1e6)),
-        ]
-        p = declare_params(self, self._specs + [
-            ParamSpec('initial_formation', 'measured', 'initial N_d', choices=('measured', 'team'), read_only=True),
-            ParamSpec('publish_array', True, 'also publish all references as one AnchorReferenceArray on '
-                      f'{TOPIC_ANCHOR_ARRAY} (what the demo records instead of the m topics)', read_only=True),
-            diagnostics_spec()])
+        self._specs = anchor_settable_specs()
+        p = declare_params(self, self._specs + ANCHOR_FIXED_SPECS + [diagnostics_spec()])
         self.mode = InternalMotionMode[p['internal_motion_mode'].upper()]
         self.alpha_cmd = float(p['alpha'])  # commanded rate of (29) [rad/s]
         self.alpha = 0.0  # applied rate, ramps toward alpha_cmd [rad/s]
@@ -210,6 +199,8 @@ class AnchorReferenceNode(Node):
 
 
 def main(args: Optional[list[str]] = None) -> int:
+    if node_help('anchor_reference', __doc__, anchor_reference_specs, args):
+        return 0
     return run_node(AnchorReferenceNode, args)
 
 

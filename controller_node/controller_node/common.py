@@ -6,7 +6,8 @@
 - :func:`load_team_param`: the read-only ``team_config`` parameter -> Team.
 - :class:`StampWatchdog` (data age in sim time) and :class:`WallWatchdog` (absence of input).
 - :class:`NodeHealth`: counters, throttled rejection log, ``~/diagnostics`` publisher.
-- :func:`run_node`: the ``main()`` of every node (and of the container).
+- :func:`run_node`: the ``main()`` of every node (and of the container); ``--help`` lists
+  the parameters without starting ROS (:func:`node_help`).
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.exceptions import NameValidationException, ParameterException
+from cable_transport_ros.cli import USE_SIM_TIME, ParamDoc, answer_help
 from cable_transport_ros.executor import LeanExecutor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -414,6 +416,35 @@ def diagnostics_values(arr: DiagnosticArray) -> dict[str, str]:
 # ---------------------------------------------------------------------------------------------
 # main()
 # ---------------------------------------------------------------------------------------------
+QUEUE_DEPTH_DOC = ParamDoc('queue_depth', 10, 'history depth of the control-path subscriptions '
+                           '(1 = newest only; ct_demo uses 1 in real time)', True, 'in [1, 1000]')
+
+
+def param_doc(spec: ParamSpec) -> ParamDoc:
+    parts = [f'in [{spec.range[0]:g}, {spec.range[1]:g}]'] if spec.range else []
+    parts += [f"one of {', '.join(spec.choices)}"] if spec.choices else []
+    parts += [f'{spec.length} values'] if spec.length else []
+    return ParamDoc(spec.name, spec.default, spec.description, spec.read_only, ', '.join(parts))
+
+
+def node_help(prog: str, doc: str, specs: Callable[[Team], list[ParamSpec]],
+              args: Optional[list[str]] = None, example: str = '') -> bool:
+    """Answer ``--help`` (see :mod:`cable_transport_ros.cli`): the first paragraph of ``doc``
+    and every parameter, defaults from the packaged default team. True if it was asked."""
+    seen: set[str] = set()
+    docs = []
+    for s in [TEAM_CONFIG_SPEC, *specs(default_team()), diagnostics_spec()]:
+        if s.name not in seen:
+            seen.add(s.name)
+            docs.append(param_doc(s))
+    notes = ['Defaults shown are those of the packaged default team (team_config "").',
+             'Diagnostics on ~/diagnostics: received, published, rejected_nonfinite, '
+             'rejected_invalid, dropped_stale_ticks, timeouts.']
+    return answer_help(prog, doc.split('\n\n')[0], docs + [QUEUE_DEPTH_DOC, USE_SIM_TIME], args,
+                       example or f'{prog} --ros-args --params-file ros_ws/config/controllers.yaml',
+                       notes)
+
+
 def run_node(node_factory: Callable[[], Node | Sequence[Node]], args: Optional[list[str]] = None) -> int:
     """init, construct (one node or several), spin one LeanExecutor; Ctrl-C and
     SIGTERM (ExternalShutdownException) end it cleanly; finally destroy and try_shutdown.

@@ -16,7 +16,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from .anchor_reference_node import AnchorReferenceNode
-from .common import run_node
+from .common import node_help, run_node
+from .params import container_specs
 from .task_space_node import TaskSpaceControllerNode
 from .tension_node import TensionDistributorNode
 from .uav_controller_node import UavControllerNode
@@ -40,6 +41,8 @@ def make_controller_nodes(**kwargs: Any) -> list[Node]:
 
 
 def main(args: Optional[list[str]] = None) -> int:
+    if node_help('controller_container', __doc__, container_specs, args):
+        return 0
     return run_node(make_controller_nodes, args)
 
 

@@ -30,9 +30,10 @@ from cable_transport_ros.cdr import fast_class
 from cable_transport_ros.validate import reference_problem
 
 from . import conversions as cv
+from .params import task_space_specs
 from .common import (subscription_qos, QOS_CONTROL, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TASK_SPACE,
                      NodeHealth, ParamSpec, ReferenceTracker, WallWatchdog, declare_params,
-                     diagnostics_spec, load_team_param, on_set_validator, run_node)
+                     diagnostics_spec, load_team_param, node_help, on_set_validator, run_node)
 
 
 class TaskSpaceControllerNode(Node):
@@ -42,19 +43,7 @@ class TaskSpaceControllerNode(Node):
         super().__init__(node_name, **kwargs)
         self.team = load_team_param(self)
         g = self.team.gains
-        self._specs = [
-            ParamSpec('K1', list(g.K1), 'eq. (23) damping gains [1/s], [x y z rx ry rz]',
-                      range=(1e-6, 1e4), length=6),
-            ParamSpec('K2', list(g.K2), 'eq. (23) stiffness gains [1/s^2], [x y z rx ry rz]',
-                      range=(1e-6, 1e6), length=6),
-            ParamSpec('reference_timeout_s', 0.5,
-                      'reference older than this [s, sim time] -> hold last pose, zero twist (0 = never)',
-                      range=(0.0, 1e6)),
-            ParamSpec('state_timeout_s', 1.0, 'no state for this long [s, wall] -> WARN + timeout count (0 = off)',
-                      range=(0.0, 1e6)),
-            ParamSpec('publish_wrench_stamped', False,
-                      'also publish ~/wrench (WrenchStamped) for RViz (one more message per tick)'),
-        ]
+        self._specs = task_space_specs(self.team)
         p = declare_params(self, self._specs + [diagnostics_spec()])
         self._gains = replace(g, K1=np.array(p['K1']), K2=np.array(p['K2']))
         self._refs = ReferenceTracker(p['reference_timeout_s'])
@@ -139,6 +128,8 @@ class TaskSpaceControllerNode(Node):
 
 
 def main(args: Optional[list[str]] = None) -> int:
+    if node_help('task_space_controller', __doc__, task_space_specs, args):
+        return 0
     return run_node(TaskSpaceControllerNode, args)
 
 

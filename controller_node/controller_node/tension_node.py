@@ -28,11 +28,11 @@ from rclpy.node import Node
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
 
 from . import conversions as cv
+from .params import SOLVERS, tension_specs
 from .common import (subscription_qos, QOS_CONTROL, TOPIC_TASK_SPACE, TOPIC_TENSIONS, NodeHealth,
                      ParamSpec, WallWatchdog, declare_params, diagnostics_spec, load_team_param,
-                     on_set_validator, run_node)
+                     node_help, on_set_validator, run_node)
 
-SOLVERS = ('fast', 'clarabel', 'pinv')
 
 
 class TensionDistributorNode(Node):
@@ -42,16 +42,7 @@ class TensionDistributorNode(Node):
         super().__init__(node_name, **kwargs)
         self.team = load_team_param(self)
         m = self.team.m
-        self._specs = [
-            ParamSpec('solver', 'fast', 'tension distribution solver', choices=SOLVERS),
-            ParamSpec('t_min', list(self.team.bounds.t_min), 'lower tension bounds, eq. (25) [N] (m values or 1)',
-                      range=(0.0, 1e4)),
-            ParamSpec('t_max', list(self.team.bounds.t_max), 'upper tension bounds, eq. (25) [N] (m values or 1)',
-                      range=(0.0, 1e4)),
-            ParamSpec('state_timeout_s', 1.0,
-                      'no task-space command for this long [s, wall] -> WARN + timeout count (0 = off)',
-                      range=(0.0, 1e6)),
-        ]
+        self._specs = tension_specs(self.team)
         p = declare_params(self, self._specs + [diagnostics_spec()])
         self._solver = p['solver']
         self._t_min, self._t_max = self._bounds(p['t_min'], p['t_max'])
@@ -174,6 +165,8 @@ class TensionDistributorNode(Node):
 
 
 def main(args: Optional[list[str]] = None) -> int:
+    if node_help('tension_distributor', __doc__, tension_specs, args):
+        return 0
     return run_node(TensionDistributorNode, args)
 
 

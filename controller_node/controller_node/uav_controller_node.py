@@ -36,9 +36,10 @@ from rclpy.node import Node
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
 
 from . import conversions as cv
+from .params import UAV_STATE_SOURCE_SPEC, uav_controller_specs, uav_id_spec, uav_settable_specs
 from .common import (subscription_qos, QOS_CONTROL, TOPIC_STATE, NodeHealth, ParamSpec, TickJoin,
                      WallWatchdog, declare_params, diagnostics_spec, load_team_param,
-                     on_set_validator, run_node, topic_anchor_reference, topic_uav_command)
+                     node_help, on_set_validator, run_node, topic_anchor_reference, topic_uav_command)
 
 
 class UavControllerNode(Node):
@@ -47,27 +48,11 @@ class UavControllerNode(Node):
     def __init__(self, node_name: str = 'uav_controller', **kwargs: Any) -> None:
         super().__init__(node_name, **kwargs)
         self.team = load_team_param(self)
-        m = self.team.m
-        self.uav_id = int(declare_params(self, [ParamSpec('uav_id', 0, 'index of the UAV/cable', range=(0, m - 1),
-                                                          read_only=True)])['uav_id'])
+        self.uav_id = int(declare_params(self, [uav_id_spec(self.team)])['uav_id'])
         self.uav = self.team.uavs[self.uav_id]
         g = self.team.gains
-        gain = lambda name, v, d: ParamSpec(name, list(v), d, range=(1e-6, 1e6), length=3)  # noqa: E731
-        self._specs = [
-            ParamSpec('vehicle_mode', 'attitude', 'command type', choices=('attitude', 'torque')),
-            gain('k1', g.k1, 'eq. (27) velocity gains [1/s]'),
-            gain('k2', g.k2, 'eq. (27) position gains [1/s^2]'),
-            gain('kp_att', g.kp_att, 'eq. (28) attitude gains [1/s^2] (torque mode)'),
-            gain('kd_att', g.kd_att, 'eq. (28) rate gains [1/s] (torque mode)'),
-            ParamSpec('setpoint_timeout_s', 0.1, 'anchor reference older than this [s, sim time] -> hover in place',
-                      range=(1e-3, 1e6)),
-            ParamSpec('state_timeout_s', 1.0, 'no state (with state_source setpoint: no anchor reference) for this '
-                      'long [s, wall] -> WARN + timeout count (0 = off)',
-                      range=(0.0, 1e6)),
-        ]
-        p = declare_params(self, self._specs + [diagnostics_spec(), ParamSpec(
-            'state_source', 'setpoint', 'where the UAV state comes from', choices=('setpoint', 'system_state'),
-            read_only=True)])
+        self._specs = uav_settable_specs(self.team)
+        p = declare_params(self, self._specs + [diagnostics_spec(), UAV_STATE_SOURCE_SPEC])
         self._from_setpoint = p['state_source'] == 'setpoint'
         self._mode = p['vehicle_mode']
         self._gains = replace(g, **{k: np.array(p[k]) for k in ('k1', 'k2', 'kp_att', 'kd_att')})
@@ -208,6 +193,9 @@ class UavControllerNode(Node):
 
 
 def main(args: Optional[list[str]] = None) -> int:
+    if node_help('uav_controller', __doc__, uav_controller_specs, args,
+                 'uav_controller --ros-args -r __ns:=/uav0 -p uav_id:=0'):
+        return 0
     return run_node(UavControllerNode, args)
 
 

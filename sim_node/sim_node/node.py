@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import rclpy
 from cable_transport_ros.cdr import fast_class
+from cable_transport_ros.cli import answer_help
 from cable_transport_ros.executor import LeanExecutor
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
 from rclpy.clock import Clock, ClockType
@@ -35,7 +36,7 @@ from . import conversions as conv
 from .diagnostics import RtfMeter, build_diagnostics, sim_values
 from .lockstep import CommandTable, LatencyTracker, LockstepGate, RealtimeStats
 from .markers import build_markers
-from .params import declare_parameters
+from .params import HELP_EXAMPLE, HELP_NOTES, HELP_SUMMARY, declare_parameters, help_docs
 from .qos import QOS_CLOCK, QOS_COMMAND, QOS_DIAGNOSTICS, QOS_MARKERS, QOS_STATE
 
 STARTUP_CHECK_S = 0.05   # [s, wall] period of the "is the loop closed yet" check
@@ -99,6 +100,11 @@ class SimNode(Node):
         self.add_post_set_parameters_callback(self._on_params)
         self.get_logger().info(f'{m} UAVs, {G} ground robots, mode {c.mode}, '
                                f'{c.steps_per_tick} physics steps per tick')
+        if c.mode == 'lockstep':
+            self.get_logger().info(
+                f'lockstep: tick 0 goes out once /sim/state has a subscriber and /uav0..{m - 1}'
+                f'/command have publishers, at most {self._param("startup_timeout_s"):g} s from '
+                'now; then every tick waits for the commands of all UAVs')
 
     def _param(self, name: str) -> float:
         return float(self.get_parameter(name).value)
@@ -111,11 +117,22 @@ class SimNode(Node):
         return self.count_subscribers('/sim/state') > 0 and all(
             self.count_publishers(f'/uav{i}/command') > 0 for i in range(self.team.m))
 
+    def _not_connected(self) -> list[str]:
+        out = [] if self.count_subscribers('/sim/state') > 0 else ['a /sim/state subscriber']
+        return out + [f'a /uav{i}/command publisher' for i in range(self.team.m)
+                      if self.count_publishers(f'/uav{i}/command') == 0]
+
     def _on_startup(self) -> None:
         if self.c.mode == 'lockstep' and not self._loop_closed() \
                 and time.monotonic() - self._t_created < self._param('startup_timeout_s'):
             return
         self.startup.cancel()
+        if self.c.mode == 'lockstep' and not self._loop_closed():
+            self.get_logger().warning(
+                f'startup_timeout_s passed without {", ".join(self._not_connected())}: starting '
+                f'anyway; each tick without all commands waits lockstep_timeout_s '
+                f'({self.gate.timeout_s:g} s wall), then advances with the last (or hover) '
+                'commands (start the controllers, or run the graph with ct_demo)')
         self.rtf.mark(time.monotonic(), self.state.t)
         self._publish_tick()
         self.timer.reset()
@@ -128,6 +145,11 @@ class SimNode(Node):
             self.rt.work_done(time.monotonic() - now)
         elif self.gate.expired(now + TIMER_SLACK_S):
             self.gate.count_timeout()
+            self.get_logger().warning(
+                f'tick {self.tick}: no command from UAV {self.gate.missing()} within '
+                f'lockstep_timeout_s ({self.gate.timeout_s:g} s wall); advancing with the last '
+                f'(or hover) commands ({self.gate.timeouts} timeouts so far)',
+                throttle_duration_sec=5.0)
             self._advance()
 
     def _on_params(self, params) -> None:
@@ -230,6 +252,8 @@ class SimNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
+    if answer_help('sim_node', HELP_SUMMARY, help_docs(), args, HELP_EXAMPLE, HELP_NOTES):
+        return 0
     rclpy.init(args=args)
     node, rc = None, 0
     try:

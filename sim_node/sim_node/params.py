@@ -9,6 +9,8 @@ import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
+from cable_transport_ros.cli import ParamDoc
+
 from cable_transport.errors import ConfigError
 from cable_transport.model import Team, default_team, load_team
 from cable_transport.sim import SimConfig, sim_config_from_dict
@@ -46,6 +48,26 @@ PARAMS: list[tuple[str, Any, str, tuple[float, float] | None, bool]] = [
     ('marker_rate_hz', 10.0, 'Rate of /sim/markers [Hz, sim time]; 0 = off', (0.0, 1000.0), False),
     ('restitution', 0.0, 'Restitution of the slack-to-taut cable jerk [-]', (0.0, 1.0), True),
 ]
+
+
+HELP_SUMMARY = (
+    'The multibody simulator (payload, quadrotors with their onboard attitude loop, cables, '
+    'ground robots) as a ROS 2 node: owns /clock and publishes /sim/state (noisy), '
+    '/sim/state_true, /sim/applied_commands, /sim/markers and /sim/diagnostics; takes '
+    '/uav{i}/command and /ground{j}/command (docs/GRAPH_CONTRACT.md).')
+HELP_NOTES = (
+    'Lockstep (the default): tick 0 goes out once /sim/state has a subscriber and every '
+    '/uav{i}/command a publisher, or after startup_timeout_s; every tick then waits for the '
+    'commands of all UAVs, at most lockstep_timeout_s of wall time. Started alone it therefore '
+    'waits, and says so: run the controllers too (ct_demo runs the whole graph).',
+    'Other nodes follow its time with -p use_sim_time:=true.')
+HELP_EXAMPLE = 'sim_node --ros-args --params-file ros_ws/config/sim.yaml -p duration_s:=10.0'
+
+
+def help_docs() -> list[ParamDoc]:
+    """Every parameter as ``--help`` shows it (from PARAMS: no ROS needed)."""
+    return [ParamDoc(name, default, desc, ro, f'in [{rng[0]:g}, {rng[1]:g}]' if rng else '')
+            for name, default, desc, rng, ro in PARAMS]
 
 
 def descriptor(name: str, default: Any, description: str, rng: tuple[float, float] | None,

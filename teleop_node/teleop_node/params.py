@@ -12,6 +12,8 @@ import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
+from cable_transport_ros.cli import USE_SIM_TIME, ParamDoc
+
 from cable_transport.errors import ConfigError
 from cable_transport.geometry import rpy_to_rot
 from cable_transport.teleop.filter import FilterParams, Frame
@@ -103,6 +105,12 @@ def _mapping_params() -> List[Tuple[str, Any, str, Optional[Tuple[float, float]]
             desc, rng = f"Joy mapping {f.name} (see cable_transport.teleop.mapping)", (0.0, 1.0)
         out.append((f"joy.{f.name}", default, desc, rng))
     return out
+
+
+def help_docs() -> List[ParamDoc]:
+    """Every parameter of teleop_node as ``--help`` lists it (no ROS needed)."""
+    return [ParamDoc(name, default, desc, True, f"in [{rng[0]:g}, {rng[1]:g}]" if rng else "")
+            for name, default, desc, rng in _PARAMS + _mapping_params()] + [USE_SIM_TIME]
 
 
 def _check_range(name: str, value: Any, rng: Optional[Tuple[float, float]]) -> None:

@@ -27,13 +27,14 @@ from geometry_msgs.msg import Twist
 from rclpy.node import Node
 from sensor_msgs.msg import Joy
 
+from cable_transport_ros.cli import answer_help
 from cable_transport_ros.fastio import fast_publisher
 
 from teleop_node.runner import run
 from cable_transport.teleop.filter import FilterState, VelocityCommand, initial_state, step
 from cable_transport.teleop.mapping import initial_joy_state, map_joy, validate_joy
 from teleop_node import conversions as conv
-from teleop_node.params import declare_and_load
+from teleop_node.params import declare_and_load, help_docs
 from teleop_node.qos import (QOS_CMD_VEL, QOS_DIAGNOSTICS, QOS_INTERNAL_MOTION, QOS_JOY,
                              QOS_REFERENCE, QOS_STATE)
 
@@ -164,7 +165,16 @@ class TeleopNode(Node):
                                                     "teleop_node", level, message, values))
 
 
+HELP_NOTES = ("Next to sim_node start it with -p use_sim_time:=true (ct_demo does): its timer "
+              "and stamps then follow /clock; on the wall clock the controllers cannot pair its "
+              "references with the simulator's states.",)
+
+
 def main(args=None) -> int:
+    if answer_help("teleop_node", __doc__.split("\n\n")[0] + " " + __doc__.split("\n\n")[1],
+                   help_docs(), args, "teleop_node --ros-args --params-file "
+                   "ros_ws/config/teleop.yaml -p use_sim_time:=true", HELP_NOTES):
+        return 0
     return run(TeleopNode, "teleop_node", args)
 
 

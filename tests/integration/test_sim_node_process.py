@@ -44,6 +44,12 @@ def test_duration_reached_publishes_final_diagnostics_and_exits_0(ros_process):
             assert final, proc.describe()
             assert final[-1]['tick'] == '20' and float(final[-1]['sim_time_s']) == pytest.approx(0.2)
             assert int(final[-1]['lockstep_timeouts']) == 20   # nobody sent commands
+            # alone, it says what it waits for (it used to wait 10 s, then 0.5 s per tick, silently)
+            err = proc.stderr()
+            assert 'tick 0 goes out once /sim/state has a subscriber' in err, err
+            assert 'startup_timeout_s passed without a /sim/state subscriber, a /uav0/command ' \
+                   'publisher' in err, err
+            assert 'tick 0: no command from UAV [0, 1, 2, 3, 4, 5, 6, 7] within lockstep_timeout_s' in err, err
         finally:
             node.destroy_node()
 
