@@ -140,14 +140,14 @@ def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | N
         common["team_config"] = str(team if team.is_absolute() else cfg / team)
 
     def args(exe: str, files: list[Path], extra: Mapping[str, Any] | None = None,
-             node_name: str | None = None) -> list[str]:
+             remaps: Mapping[str, str] | None = None) -> list[str]:
         rt: dict[str, Any] = {}
         if realtime and exe in (*CONTROLLER_EXES, "uav_controller", "controller_container", "sim_node"):
             rt = dict(REALTIME_PARAMS)
             if exe in ("uav_controller", "controller_container"):
                 rt.update(REALTIME_UAV_GAINS)
         p = {**common, **rt, **(extra or {}), **sc.params.get(exe, {})}
-        return [executable(exe), *ros_args(p, files, node_name=node_name)]
+        return [executable(exe), *ros_args(p, files, remaps=remaps)]
 
     out: list[tuple[str, list[str]]] = []
     ctl = _files(cfg, "controllers.yaml")
@@ -157,8 +157,9 @@ def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | N
         for exe in CONTROLLER_EXES:
             out.append((exe, args(exe, ctl)))
         for i in range(sc.num_uavs):
+            # node /uav{i}/uav_controller, as in the README, Docker and controller_container
             out.append((f"uav_controller_{i}",
-                        args("uav_controller", ctl, {"uav_id": i}, node_name=f"uav_controller_{i}")))
+                        args("uav_controller", ctl, {"uav_id": i}, remaps={"__ns": f"/uav{i}"})))
     # control_rate_hz: PayloadReference.tick is then the simulator tick (GRAPH_CONTRACT.md)
     out.append(("teleop_node", args("teleop_node", _files(cfg, "teleop.yaml"),
                                     {"use_sim_time": True,

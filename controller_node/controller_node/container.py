@@ -34,7 +34,7 @@ def make_controller_nodes(**kwargs: Any) -> list[Node]:
                          TensionDistributorNode(parameter_overrides=overrides, **kwargs),
                          AnchorReferenceNode(parameter_overrides=overrides, **kwargs)]
     for i in range(task.team.m):
-        nodes.append(UavControllerNode(node_name=f'uav_controller_{i}',
+        nodes.append(UavControllerNode(namespace=f'/uav{i}',  # /uav{i}/uav_controller
                                        parameter_overrides=overrides + [Parameter('uav_id', value=i)],
                                        **kwargs))
     return nodes

@@ -361,6 +361,8 @@ def test_uav_controller_hover_thrust_and_stale_hover(h: Harness, mode: str):
 def test_container_publishes_all_commands_for_one_tick(h: Harness):
     nodes = make_controller_nodes(context=h.ctx)
     assert len(nodes) == 3 + TEAM.m
+    # one naming everywhere (README, Docker, ct_demo, the container): /uav{i}/uav_controller
+    assert [n.get_fully_qualified_name() for n in nodes[3:]] == [f'/uav{i}/uav_controller' for i in range(TEAM.m)]
     h.add(*nodes)
     boxes = [h.listen(f'/uav{i}/command', UavCommand) for i in range(TEAM.m)]
     ps, pr = h.pub('/sim/state', SystemState), h.pub('/payload/reference', PayloadReference)
@@ -413,7 +415,7 @@ def test_container_process_exits_cleanly_on_sigint_and_sigterm(ros_process):
         p = ros_process([sys.executable, '-m', 'controller_node.container', '--ros-args', '--params-file', cfg])
         with private_context() as ctx:  # wait until its nodes are in the graph (no sleeps)
             probe = rclpy.create_node('probe', context=ctx)
-            ok = spin_until(probe, lambda: '/uav_controller_7' in
+            ok = spin_until(probe, lambda: '/uav7/uav_controller' in
                             ['/'.join(x).replace('//', '/') for x in
                              ((ns, n) for n, ns in probe.get_node_names_and_namespaces())], 30.0)
             probe.destroy_node()

@@ -52,3 +52,15 @@ def test_raise_priority_of_a_gone_process_is_nothing() -> None:
     p = subprocess.Popen([sys.executable, '-c', 'pass'])
     p.wait(10)
     assert raise_priority(p.pid, nice=-4) == ''
+
+
+def test_ct_demo_names_uav_controllers_like_the_container_and_readme() -> None:
+    """Issue 13: ct_demo named them /uav_controller_<i>, the README /uav0/uav_controller."""
+    from cable_transport_tools.scenario import load_scenario, node_commands
+
+    sc = load_scenario('B_pilot')
+    cmds = dict(node_commands(sc))
+    argv = cmds['uav_controller_3']
+    assert argv[argv.index('-r') + 1] == '__ns:=/uav3' and '__node:=uav_controller_3' not in argv
+    teleop = cmds['teleop_node']
+    assert 'control_rate_hz:=100.0' in teleop and 'use_sim_time:=true' in teleop
