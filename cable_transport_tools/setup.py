@@ -28,6 +28,7 @@ setup(
             'ct_repair = cable_transport_tools.repair:main',
             'ct_report = cable_transport_tools.report:main',
             'ct_demo = cable_transport_tools.demo:main',
+            'ct_info = cable_transport_tools.info:main',
             'ct_plan = cable_transport_tools.plan:main',
         ],
     },

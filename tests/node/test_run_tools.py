@@ -124,3 +124,55 @@ def test_progress_line_says_what_its_real_time_factor_measures(tmp_path) -> None
     assert line.endswith('real-time factor 1.50 over the last 10 s')
     assert 'real-time factor (first to last state)' in format_table(
         report(write_run(tmp_path / 'r.mcap', ticks=20), figures=False))
+
+
+# ------------------------------------------------------------------------------ ct_info
+def test_info_describes_a_file_from_another_writer(runs, capsys) -> None:
+    from cable_transport_tools.info import main as info_main, recording_info
+
+    info = recording_info(runs['good'])
+    assert info.complete and info.message_count == 300 * 6 + 150
+    assert info.profile == 'ros2' and 'mcap-ros2-support' in info.library
+    by_topic = {t.topic: t for t in info.topics}
+    st = by_topic['/sim/state']
+    assert st.type == 'cable_transport_msgs/msg/SystemState' and st.count == 300
+    assert st.rate_hz == pytest.approx(200.0, rel=0.05)   # 100 Hz of sim time at rtf 2, log times
+    assert by_topic['/payload/reference'].count == 150
+    assert info.duration_s == pytest.approx(299 * 0.005, abs=1e-3)
+    assert info.metadata['run'] == {'scenario': 'synthetic'}
+    assert info_main([str(runs['good']), '--json']) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc['complete'] is True and doc['message_count'] == info.message_count
+    assert {t['topic']: t['count'] for t in doc['topics']}['/tensions'] == 300
+    assert info_main([str(runs['good'])]) == 0
+    text = capsys.readouterr().out
+    assert 'Complete:          yes' in text and '/sim/state_true' in text and 'Count:     300' in text
+
+
+def test_info_of_a_truncated_file_says_what_is_readable_and_how_to_repair(runs, capsys) -> None:
+    from cable_transport_tools.info import main as info_main, recording_info
+    from cable_transport_tools.repair import repair
+
+    info = recording_info(runs['cut'])
+    assert not info.complete and 0 < info.message_count < 1950
+    assert info.readable_bytes and info.readable_bytes <= info.size_bytes
+    # what it calls readable is what ct_repair recovers
+    rep = repair(runs['cut'], runs['dir'] / 'cut_check.mcap')
+    assert {t.topic: t.count for t in info.topics if t.count} == {k: v for k, v in rep.messages.items() if v}
+    assert info_main([str(runs['cut']), '--json']) == 1
+    out, err = capsys.readouterr()
+    doc = json.loads(out)
+    assert doc['complete'] is False and doc['repair_command'].startswith(f"ct_repair {runs['cut']}")
+    assert err.strip().splitlines() == [
+        f"ct_info: {runs['cut']}: truncated; `ct_repair {runs['cut']}` writes "
+        f"{runs['dir'] / 'cut.repaired.mcap'} with every complete message"]
+
+
+@pytest.mark.parametrize('case', ['junk', 'missing'])
+def test_info_bad_input_is_one_line(runs, case, capsys) -> None:
+    from cable_transport_tools.info import main as info_main
+
+    path = runs.get(case, runs['dir'] / 'missing.mcap')
+    assert info_main([str(path)]) == 1
+    out, err = capsys.readouterr()
+    assert out == '' and len(err.strip().splitlines()) == 1 and err.startswith('ct_info: ')
