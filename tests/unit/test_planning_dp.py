@@ -144,3 +144,31 @@ def test_team_without_ground_robots(tmp_path):
     d["trajectory"] = {**lift, "segments": [{"t0": 0.0, "t1": 1.0, "to": [1.0, 0.0, 0.5]}]}
     r = plan(problem_from_dict(d))
     assert r.status == "infeasible" and r.phi.size == 0 and r.phi0 is None and r.J == np.inf
+
+
+def test_ground_input_bounds():
+    """Loose bounds on u_g change nothing, tight ones raise J and hold |u_g| <= bound, too
+    tight ones make the plan infeasible; UAV input bounds are refused with the reason."""
+    d = yaml.safe_load(CASES["case1"].read_text())
+    d.update(grid=[9, 5], trajectory={"start": [0, 0, 0.5], "duration": 1.0,
+                                      "segments": [{"t0": 0.0, "t1": 1.0, "to": [0.3, 0.0, 0.8]}]})
+    free = plan(problem_from_dict(d))
+    d["input_bounds"] = {"ground": {"lo": [-1e3] * 6, "hi": [1e3] * 6}}
+    loose = plan(problem_from_dict(d))
+    assert loose.J == pytest.approx(free.J, rel=1e-7)
+    d["input_bounds"] = {"ground": {"lo": [-4.0] * 6, "hi": [4.0] * 6}}
+    prob = problem_from_dict(d)
+    tight = plan(prob)
+    assert tight.ok and tight.J > free.J
+    s = prob.trajectory.sample(tight.t)  # u_g = M_g vdot_g + h_g, in the object (grasp) frame
+    for j, g in enumerate(prob.team.ground):
+        r = np.einsum("kij,j->ki", s["R"], g.r_g_o)
+        acc = s["vdot"][:, :3] - np.cross(s["vdot"][:, 3:], r) - np.cross(s["v"][:, 3:], np.cross(s["v"][:, 3:], r))
+        u = np.hstack([acc, s["vdot"][:, 3:]]) @ g.inertia.T + tight.h_g[:, 6 * j:6 * j + 6]
+        u_o = np.hstack([np.einsum("kji,kj->ki", s["R"], u[:, :3]), np.einsum("kji,kj->ki", s["R"], u[:, 3:])])
+        assert np.abs(u_o).max() <= 4.0 + 1e-6
+    d["input_bounds"] = {"ground": {"lo": [-0.5] * 6, "hi": [0.5] * 6}}
+    assert plan(problem_from_dict(d)).status == "infeasible"
+    d["input_bounds"] = {"uav": {"lo": [0] * 6, "hi": [1] * 6}}
+    with pytest.raises(ConfigError, match="input_bounds.uav"):
+        problem_from_dict(d)

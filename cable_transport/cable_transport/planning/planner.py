@@ -75,15 +75,28 @@ class PlanResult:
         return self.status == "ok"
 
 
-def _object_frame(prob: PlanProblem) -> tuple[Array, Array, Array]:
-    """t_k (K,), R_o(k) (K, 3, 3) and h^o_{o,d}(k) (K, 6) in the object frame."""
+def _to_object(R: Array, x: Array) -> Array:
+    """World (K, ..., 6) wrench-like vectors -> object frame with R_o(k) (K, 3, 3)."""
+    RT = np.transpose(R, (0, 2, 1))
+    sh = x.shape
+    y = x.reshape(sh[0], -1, 2, 3)
+    return np.einsum("kij,kmsj->kmsi", RT, y).reshape(sh)
+
+
+def _object_frame(prob: PlanProblem) -> tuple[Array, Array, Array, Array]:
+    """t_k (K,), R_o(k) (K, 3, 3), h^o_{o,d}(k) (K, 6) and the ground end-effectors' inertial
+    wrenches ``M_g vdot_g`` (K, N_g, 6) of the rigid grasp, both in the object frame."""
     tk = np.arange(prob.K) * prob.T
     s = prob.trajectory.sample(tk)
     team = prob.team
     h = required_wrench(team.obj.mass, team.obj.inertia_o, team.g_W, s["R"], s["v"], s["vdot"])
-    RT = np.transpose(s["R"], (0, 2, 1))
-    h_o = np.hstack([np.einsum("kij,kj->ki", RT, h[:, :3]), np.einsum("kij,kj->ki", RT, h[:, 3:])])
-    return tk, s["R"], h_o
+    w, wd, a = s["v"][:, 3:], s["vdot"][:, 3:], s["vdot"][:, :3]
+    inert = np.zeros((prob.K, team.n_g, 6))
+    for j, g in enumerate(team.ground):  # contact point p_o - R r^o_g: (19) differentiated twice
+        r = np.einsum("kij,j->ki", s["R"], g.r_g_o)
+        acc = a - np.cross(wd, r) - np.cross(w, np.cross(w, r))
+        inert[:, j] = np.hstack([acc, wd]) @ g.inertia.T
+    return tk, s["R"], _to_object(s["R"], h), _to_object(s["R"], inert)
 
 
 def generators_o(prob: PlanProblem, phi: Array) -> Array:
@@ -93,9 +106,14 @@ def generators_o(prob: PlanProblem, phi: Array) -> Array:
     return np.concatenate([np.transpose(c, (0, 2, 1)), np.transpose(-np.cross(r, c), (0, 2, 1))], axis=1)
 
 
-def stage_costs(prob: PlanProblem, phi: Array, h_o: Array, pairwise: bool = True) -> StageCosts:
+def stage_costs(prob: PlanProblem, phi: Array, h_o: Array, pairwise: bool = True,
+                inertial_g: Array | None = None) -> StageCosts:
     """l(k, phi) of (29)/(33) for every sample of h^o_{o,d} (K, 6) and every phi (P,), or, with
-    ``pairwise=False``, for the matched pairs (h_o[p], phi[p]) (then K = 1 in the result)."""
+    ``pairwise=False``, for the matched pairs (h_o[p], phi[p]) (then K = 1 in the result).
+
+    With ground input bounds (``prob.ug_lo``), h_g is boxed by ``u_g - M_g vdot_g`` (inertial_g,
+    (K, N_g, 6) object frame, per h_o sample) and every pair is solved by clarabel: slow (about
+    0.3 ms per pair), exact."""
     team, w = prob.team, prob.weights
     W = generators_o(prob, phi)
     lo, hi = team.bounds.t_min, team.bounds.t_max
@@ -104,7 +122,17 @@ def stage_costs(prob: PlanProblem, phi: Array, h_o: Array, pairwise: bool = True
     hk = h_o[:, None, :] if pairwise else h_o[None, :, :]  # (K, P or 1, 6)
     K = hk.shape[0]
     Gg = grasp_matrices(team.r_g_o)
-    if team.n_g >= 1:
+    if prob.ug_lo is not None:
+        t = np.full((K, P, na), np.nan)
+        alloc = np.full((K, P), np.inf)
+        for k in range(K):
+            for p in range(P):
+                kk = k if pairwise else p
+                hlo = (prob.ug_lo[None, :] - inertial_g[kk]).ravel()
+                hhi = (prob.ug_hi[None, :] - inertial_g[kk]).ravel()
+                a = al.allocation_clarabel(W[p], Gg, hk[k, min(p, hk.shape[1] - 1)], lo, hi, w, hlo, hhi)
+                t[k, p], alloc[k, p] = a.t, a.cost
+    elif team.n_g >= 1:
         Q = al.q_matrix(Gg, w)
         f = al.reduced_linear(W, Q, h_o) if pairwise else -2.0 * np.einsum("pia,ij,pj->pa", W, Q, h_o)[None]
         t, ok = al.box_qp_batch(al.reduced_hessian(W, Q, w), f, lo, hi)
@@ -132,10 +160,10 @@ def plan(prob: PlanProblem, keep_stage: bool = False) -> PlanResult:
     t0 = time.perf_counter()
     timing: dict[str, float] = {}
     grid = prob.grid()
-    tk, R, h_o = _object_frame(prob)
+    tk, R, h_o, inert_g = _object_frame(prob)
     timing["trajectory_s"] = time.perf_counter() - t0
     t1 = time.perf_counter()
-    sc = stage_costs(prob, grid.phi, h_o)
+    sc = stage_costs(prob, grid.phi, h_o, inertial_g=inert_g)
     timing["stage_costs_s"] = time.perf_counter() - t1
     t2 = time.perf_counter()
     res = dp.solve(sc.l, grid, prob.boundary, prob.phiddot_max)
@@ -155,12 +183,19 @@ def plan(prob: PlanProblem, keep_stage: bool = False) -> PlanResult:
         idx = np.round((res.phi - grid.phi[0]) / grid.h).astype(int)
         tens, lk = sc.t[np.arange(K), idx], sc.l[np.arange(K), idx]
     else:
-        s1 = stage_costs(prob, res.phi, h_o, pairwise=False)
+        s1 = stage_costs(prob, res.phi, h_o, pairwise=False, inertial_g=inert_g)
         tens, lk = s1.t[0], s1.l[0]
     W = generators_o(prob, res.phi)  # (K, 6, N_a), object frame
     Gg = grasp_matrices(prob.team.r_g_o)
     h_oa_o = np.einsum("kia,ka->ki", W, tens)
-    hg_o = np.array([al.ground_wrenches(W[k], Gg, h_o[k], tens[k]) for k in range(K)]) if ng else np.zeros((K, 0))
+    if not ng:
+        hg_o = np.zeros((K, 0))
+    elif prob.ug_lo is None:  # the minimum-norm grasp wrenches of the reduction
+        hg_o = np.array([al.ground_wrenches(W[k], Gg, h_o[k], tens[k]) for k in range(K)])
+    else:  # boxed: the QP's own h_g
+        w, lo, hi = prob.weights, prob.team.bounds.t_min, prob.team.bounds.t_max
+        hg_o = np.array([al.allocation_clarabel(W[k], Gg, h_o[k], lo, hi, w, (prob.ug_lo - inert_g[k]).ravel(),
+                                                (prob.ug_hi - inert_g[k]).ravel()).h_g for k in range(K)])
 
     def to_world(x: Array) -> Array:  # (K, 6m) object-frame wrenches -> world
         x = x.reshape(K, -1, 2, 3)

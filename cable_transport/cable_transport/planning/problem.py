@@ -10,6 +10,8 @@ Schema (``config/plan_case1.yaml`` is the paper's first case study)::
     phi: {min: 0.05, max_deg: 90, start: free, end: free}   # [rad] (or *_deg)
     phidot: {max: 2.0, start: 0.0, end: 0.0}                # [rad/s]; start/end: a value or free
     phiddot_max: null             # [rad/s^2], optional
+    input_bounds:                 # optional, constraint 4) of (33), on the ground inputs u_g
+      ground: {lo: [-30, -30, -30, -5, -5, -5], hi: [30, 30, 30, 5, 5, 5]}  # [N, N m], grasp frame
     formation: {azimuth_deg: [0, -120, 120]}   # theta_i of (34); default: azimuth of r^o_a,i
     trajectory: {...}             # planning.trajectory.trajectory_from_dict
 
@@ -39,12 +41,15 @@ Array = NDArray[np.float64]
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
 CASES = {"case1": CONFIG_DIR / "plan_case1.yaml", "case2": CONFIG_DIR / "plan_case2.yaml"}
 
-_TOP = {"team", "weights", "volume", "T", "grid", "phi", "phidot", "phiddot_max", "formation", "trajectory", "name"}
+_TOP = {"team", "weights", "volume", "T", "grid", "phi", "phidot", "phiddot_max", "formation", "trajectory", "name",
+        "input_bounds"}
 
 
 @dataclass(frozen=True)
 class PlanProblem:
-    """Everything (31) needs. theta (N_a,) [rad] of (34); phidot_max [rad/s]; phi_min/max [rad]."""
+    """Everything (31) needs. theta (N_a,) [rad] of (34); phidot_max [rad/s]; phi_min/max [rad];
+    ug_lo/ug_hi (6,): bounds of every ground robot's input u_g = M_g vdot_g + h_g [N, N m] in
+    its grasp frame (= the object frame up to R^o_g; None = unbounded)."""
 
     name: str
     team: HeteroTeam
@@ -61,6 +66,8 @@ class PlanProblem:
     boundary: Boundary
     theta: Array
     trajectory: ObjectTrajectory
+    ug_lo: Array | None = None
+    ug_hi: Array | None = None
 
     @property
     def K(self) -> int:
@@ -185,8 +192,28 @@ def problem_from_dict(d: Mapping[str, Any], base: Path = CONFIG_DIR) -> PlanProb
         theta = np.radians([_num(f"formation.azimuth_deg[{i}]", a) for i, a in enumerate(az)])
     else:
         theta = default_azimuths(team.r_a_o)
+    ib = _section(d, "input_bounds", {"ground", "uav"})
+    if "uav" in ib:
+        raise ConfigError("input_bounds.uav", "bounds on the UAV inputs are not supported: the thrusts absorb the "
+                          "UAVs' accelerations, so they would make l depend on phidot and phiddot (docs/PAPER2_RESULTS.md)")
+    ug_lo = ug_hi = None
+    if "ground" in ib:
+        gb = _section(ib, "ground", {"lo", "hi"}) if isinstance(ib["ground"], Mapping) else None
+        if gb is None or "lo" not in gb or "hi" not in gb:
+            raise ConfigError("input_bounds.ground", "needs lo and hi, 6 numbers each")
+        ug = []
+        for key in ("lo", "hi"):
+            v = gb[key]
+            if not isinstance(v, (list, tuple)) or len(v) != 6:
+                raise ConfigError(f"input_bounds.ground.{key}", "needs 6 numbers [fx, fy, fz, tx, ty, tz]")
+            ug.append(np.array([_num(f"input_bounds.ground.{key}[{i}]", x) for i, x in enumerate(v)]))
+        ug_lo, ug_hi = ug
+        if np.any(ug_lo > ug_hi):
+            raise ConfigError("input_bounds.ground.lo", "must be <= hi")
+        if team.n_g == 0:
+            raise ConfigError("input_bounds.ground", "the team has no ground robots")
     return PlanProblem(
-        name=str(d.get("name", "plan")), team=team, weights=Weights(*g), volume_kind=kind, volume_length=length,
+        name=str(d.get("name", "plan")), ug_lo=ug_lo, ug_hi=ug_hi, team=team, weights=Weights(*g), volume_kind=kind, volume_length=length,
         T=T, n_phi=n_phi, n_phidot=n_phidot, phi_min=phi_min, phi_max=phi_max, phidot_max=phidot_max,
         phiddot_max=pdd, boundary=bc, theta=theta, trajectory=trajectory_from_dict(d.get("trajectory")),
     )
