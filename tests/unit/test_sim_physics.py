@@ -323,11 +323,13 @@ def test_slack_detection_no_nan():
     u = dataclasses.replace(u, thrust=thrust)
     slack_seen = np.zeros(team.m, dtype=bool)
     for k in range(1000):
+        was_slack = ~s.taut
         s, info = sim.step(team, cfg, s, u)
         assert np.all(np.isfinite(info.tension)) and np.all(np.isfinite(s.a_W))
         assert np.all(info.tension >= 0.0)
         slack = ~info.taut
-        assert np.all(info.tension[slack] == 0.0)
+        # reported tension = delivered force: 0 for a cable slack over the whole step
+        assert np.all(info.tension[slack & was_slack & (info.impulse == 0.0)] == 0.0)
         slack_seen |= slack
         if k == 100:
             assert not info.taut[0] and not info.taut[5]

@@ -106,14 +106,34 @@ def _rot_exp(phi: Array) -> Array:
     return so3_exp(phi)
 
 
+MAX_PROJECTION_ITERATIONS = 8
+
+
 def post_step(
     P: SimParams, restitution: float, projection: bool, projection_tol: float,
     slack_velocity_tol: float, y: Array, taut_prev: NDArray[np.bool_], contact_tol: float = 0.0,
-) -> tuple[Array, NDArray[np.bool_], Array, int, int]:
+    settle_velocity: Array | float = 0.0,
+) -> tuple[Array, NDArray[np.bool_], Array, int, int, Array]:
     """Slack/taut transitions, impulses and projections after an integration step (in place).
 
-    A slack cable with phi >= -contact_tol has reached its length (contact_tol > 0 only at a
-    located crossing time).
+    Contact: a slack cable with phi >= -contact_tol that is not separating (phid >
+    -slack_velocity_tol), or any slack cable longer than its length, has reached its length
+    (contact_tol > 0 only at a located crossing time). It joins the set S of cables whose
+    constraint is enforced.
+
+    Position projection (``projection``): Gauss-Newton on phi_S = 0 with the minimum-mass-norm
+    correction, the active set recomputed after every iteration: a slack cable that the
+    correction stretched beyond its length (phi > projection_tol) joins S, as a contact
+    (issue 16: a set fixed before the first move left such cables over-long and flagged slack).
+
+    Velocity: the impulse LCP of the module docstring on S. Settling rule (as the "bounce
+    velocity" threshold of rigid-body engines): a contact whose approach speed phid_i is below
+    ``settle_velocity`` (scalar or (m,) [m/s]; the integrator passes what the free relative
+    motion adds to the approach speed in one step, at least g dt) is inelastic (e_i = 0), so a
+    cable that comes to rest on its length joins the taut set instead of micro-bouncing.
+
+    Events: a cable that reaches its length is a taut event; a cable that was taut or just
+    reached its length and ends separating is a slack event (a bounce is one of each).
 
     Returns (y, taut (m,), impulse (m,) [N s], slack_events, taut_events, residual (m,) [m]).
     """
@@ -122,17 +142,25 @@ def post_step(
     m = P.m
     p, R, v, w, a, RB, va, wB, thr, tq = unpack(y, m)
     n, bW, phi, phid = cable_state(P, p, R, v, w, a, va)
-    newly = ~taut_prev & (phi >= -contact_tol)
-    # a taut cable that got shorter and keeps shortening has gone slack
-    leaving = taut_prev & (phi < 0.0) & (phid < -slack_velocity_tol)
+    settle = np.broadcast_to(np.asarray(settle_velocity, dtype=float), (m,))
+    v_leave = np.maximum(settle, slack_velocity_tol)
+    newly = ~taut_prev & (((phi >= -contact_tol) & (phid > -v_leave)) | (phi > 0.0))
+    # a taut cable that got shorter and keeps shortening faster than it settles has gone slack
+    leaving = taut_prev & (phi < 0.0) & (phid < -v_leave)
     C = (taut_prev & ~leaving) | newly
     impulse = np.zeros(m)
-    S = np.flatnonzero(C)
-    if S.size == 0:
-        return y, C, impulse, int(leaving.sum()), 0, phi
     M = None
-    if projection and np.max(np.abs(phi[S])) > projection_tol:
-        for _ in range(3):
+    if projection:
+        for it in range(MAX_PROJECTION_ITERATIONS):
+            over = ~C & (phi > projection_tol)  # stretched by the last correction: joins S
+            if over.any():
+                newly |= over & ~taut_prev
+                leaving &= ~over
+                C |= over
+            S = np.flatnonzero(C)
+            if S.size == 0 or (np.max(np.abs(phi[S])) <= (projection_tol if it == 0 else 1e-13)
+                               and not over.any()):
+                break
             M = mass_matrix(P, R)
             A, MiJt = compliance(P, M, n, bW, S)
             lam = np.linalg.solve(A, phi[S])
@@ -141,9 +169,11 @@ def post_step(
             R[:] = _rot_exp(dx[3:]) @ R
             a[S] -= n[S] * (lam / P.mu[S])[:, None]
             n, bW, phi, phid = cable_state(P, p, R, v, w, a, va)
-            if np.max(np.abs(phi[S])) < 1e-13:
-                break
-    c = phid[S] + np.where(newly[S], restitution, 0.0) * np.maximum(phid[S], 0.0)
+    S = np.flatnonzero(C)
+    if S.size == 0:
+        return y, C, impulse, int(leaving.sum()), 0, phi
+    e_S = np.where(newly[S] & (phid[S] > settle[S]), restitution, 0.0)
+    c = phid[S] + e_S * np.maximum(phid[S], 0.0)
     if np.any(c > 0.0):
         if M is None:
             M = mass_matrix(P, R)
@@ -157,10 +187,10 @@ def post_step(
             impulse[S] = Pi
             phid[S] = phid[S] - A @ Pi
     taut = C.copy()
-    taut[S] = phid[S] > -slack_velocity_tol
-    slack_events = int((taut_prev & ~taut).sum())
+    taut[S] = phid[S] > -v_leave[S]
+    slack_events = int(((taut_prev | newly) & ~taut).sum())
     taut_events = int(newly.sum())  # cables that reached their length (a jerk)
     return y, taut, impulse, slack_events, taut_events, phi
 
 
-__all__ = ["solve_lcp", "cable_state", "compliance", "mass_matrix", "post_step"]
+__all__ = ["solve_lcp", "cable_state", "compliance", "mass_matrix", "post_step", "MAX_PROJECTION_ITERATIONS"]

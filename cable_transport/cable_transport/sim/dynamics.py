@@ -128,9 +128,15 @@ def evaluate(
     taut: NDArray[np.bool_],
     u_g: Array | None,
     warm: NDArray[np.bool_],
+    bias: Array | None = None,
 ) -> tuple[Array, Array, Array, NDArray[np.bool_], int]:
     """State derivative dy (like y), tensions t (m,) [N], grasp wrenches h_g (G,6), active set
-    (m,) and LCP iterations at the state y, for saturated commands and the taut set."""
+    (m,) and LCP iterations at the state y, for saturated commands and the taut set.
+
+    bias (m,) [m/s^2] (None = 0) is added to the right-hand side b of the taut cables: the
+    elongation acceleration a cable may reach before its tension engages (integrator.
+    contact_bias: a taut cable that still shortens slowly is caught only once its free motion
+    has brought it back to zero speed)."""
     m = P.m
     p, R, v, w, a, RB, va, wB, thr, tq = unpack(y, m)
     lag = P.tau > 0.0
@@ -166,6 +172,8 @@ def evaluate(
         q = (np.sum(ldot * ldot, axis=1) - phid * phid) / d
         wb, zb = cfg.baumgarte_omega, cfg.baumgarte_zeta
         b = np.sum(n * acc[S], axis=1) - J @ xdd_free - q_c + q + 2.0 * zb * wb * phid + wb * wb * (d - P.rho[S])
+        if bias is not None:
+            b = b + bias[S]
         tS, actS, iters = solve_lcp(A, b, warm[S])
         t[S] = tS
         active[S] = actS

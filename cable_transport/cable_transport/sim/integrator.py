@@ -4,8 +4,11 @@ One :func:`step`: (1) the onboard controllers turn the inputs into saturated mot
 (zero-order hold over the step); (2) classical RK4 on the flat state with the cable tensions
 solved as an LCP at every stage (dynamics.evaluate) for the cables taut at the step start;
 (3) rotations are re-orthonormalised (one Newton polar step, the drift is O(dt^5)); (4)
-cables.post_step: cables that reached their length jerk taut (impulse LCP, restitution e),
-taut cables get the position + velocity projection, separating cables go slack.
+cables.post_step: cables that reached their length jerk taut (impulse LCP, restitution e;
+inelastic below the settling speed), taut cables get the position + velocity projection with
+an active set recomputed as it moves (no cable ends a step longer than its length), separating
+cables go slack. A slack cable reaching its length inside the step splits the step there
+(quadratic crossing estimate + one refinement); one resting on its length joins at the start.
 
 :func:`_step_with` is the readable form of one step (engine = numpy reference or the
 per-call kernel pieces); with numba, :func:`advance` (and :func:`step` = advance with one
@@ -73,7 +76,7 @@ def _use_kernel(cfg: SimConfig) -> bool:
 
 
 def rk4(P: SimParams, cfg: SimConfig, y: Array, h: float, thr_cmd: Array, tq_cmd: Array,
-        taut: NDArray[np.bool_], u_g: Array | None, warm: NDArray[np.bool_]):
+        taut: NDArray[np.bool_], u_g: Array | None, warm: NDArray[np.bool_], bias: Array | None = None):
     """One classical RK4 step of length h (numpy reference). Returns (y_new, mean tension (m,),
     mean grasp wrench (G,6), active set, LCP iterations, residual (m,)); rotations
     re-orthonormalised."""
@@ -83,7 +86,7 @@ def rk4(P: SimParams, cfg: SimConfig, y: Array, h: float, thr_cmd: Array, tq_cmd
     for c in (0.0, 0.5, 0.5, 1.0):
         if c:
             yi = y + (c * h) * ks[-1]
-        dy, t, hg, warm, iters = _dyn.evaluate(P, cfg, yi, thr_cmd, tq_cmd, taut, u_g, warm)
+        dy, t, hg, warm, iters = _dyn.evaluate(P, cfg, yi, thr_cmd, tq_cmd, taut, u_g, warm, bias)
         ks.append(dy); ts.append(t); hs.append(hg)
     y = y + (h / 6.0) * (ks[0] + 2.0 * ks[1] + 2.0 * ks[2] + ks[3])
     _, R, _, _, _, RB, _, _, thr, tq = _dyn.unpack(y, P.m)
@@ -101,14 +104,65 @@ def _residual(P: SimParams, y: Array) -> Array:
     return _cables.cable_state(P, p, R, v, w, a, va)[2]
 
 
+def _rates(P: SimParams, y: Array) -> tuple[Array, Array]:
+    """(phi (m,) [m], phid (m,) [m/s]) of the cables at the flat state y."""
+    p, R, v, w, a, RB, va, wB, thr, tq = _dyn.unpack(y, P.m)
+    return _cables.cable_state(P, p, R, v, w, a, va)[2:]
+
+
 class _NumpyEngine:
     commands = staticmethod(commands)
     rk4 = staticmethod(rk4)
     post_step = staticmethod(_cables.post_step)
     residual = staticmethod(_residual)
+    rates = staticmethod(_rates)
 
 
-MAX_EVENTS_PER_STEP = 4
+MAX_EVENTS_PER_STEP = 8
+START_CONTACT_TIME = 1e-9  # [s] a crossing located this close to the segment start is at it
+
+
+def crossing_fraction(phi0: float, b: float, phi1: float) -> float:
+    """Fraction s in [0, 1] of a segment at which a slack cable reaches its length, from the
+    quadratic ``phi(s) = phi0 + b s + c s^2`` through phi(0) = phi0, phi'(0) = b = phid0 h and
+    phi(1) = phi1 >= 0 (constant relative acceleration over the segment; a linear estimate
+    puts the crossing of a cable that starts at its length and first shortens at s = 0).
+
+    The upward root (phi' >= 0 there) is ``-2 phi0 / (b + sqrt(b^2 - 4 c phi0))``; a cable at
+    or beyond its length at the start that is not separating crosses at s = 0."""
+    if phi0 >= 0.0:
+        if b >= 0.0 or phi0 > 0.0:
+            return 0.0
+    c = phi1 - phi0 - b
+    disc = max(b * b - 4.0 * c * phi0, 0.0)
+    sq = disc ** 0.5
+    if b + sq > 0.0:
+        s = -2.0 * phi0 / (b + sq)
+    elif c != 0.0:
+        s = (-b + sq) / (2.0 * c)
+    else:
+        s = 1.0
+    return min(1.0, max(0.0, s))
+
+
+def contact_bias(taut: NDArray[np.bool_], phid0: Array, tol: float, h: float) -> Array:
+    """Right-hand-side bias (m,) [m/s^2] of the tension LCP (dynamics.evaluate) over a segment
+    of length h: ``min(phid0 + tol, 0) / h`` for taut cables, 0 otherwise.
+
+    A contact kept in the taut set while it still shortens slowly (below its settling speed,
+    cables.post_step) may accelerate back to zero speed over the segment before its tension
+    engages; without it the tension would hold it shortening at constant speed. Zero on the
+    smooth taut motion (|phid0| < slack_velocity_tol after the velocity projection), so that
+    motion is integrated exactly as before."""
+    return np.where(taut, np.minimum(phid0 + tol, 0.0) / h, 0.0)
+
+
+def _refit(phi0: float, b: float, s: float, pa: float) -> float:
+    """Crossing fraction from the quadratic through phi(0) = phi0, phi'(0) = b, phi(s) = pa
+    (one refinement with the residual pa of an integration to s), as a quadratic whose
+    value at 1 is phi1 for :func:`crossing_fraction`."""
+    c = (pa - phi0 - b * s) / (s * s)
+    return crossing_fraction(phi0, b, phi0 + b + c)
 
 
 def step(
@@ -121,7 +175,9 @@ def step(
     A slack cable that reaches its length inside the step is located (linear + secant
     estimate of the crossing time), the step is split there, the jerk is applied at the
     contact configuration and the rest of the step is integrated with the new taut set.
-    Reported tensions of cables that end the step slack are 0.
+    A slack cable resting on its length joins the taut set; contacts slower than the settling
+    speed are inelastic (cables.post_step). Reported tension = force delivered over the step,
+    impulses included (StepInfo.tension).
     """
     return advance(team, cfg, state, inputs, 1, ground_wrench)
 
@@ -139,44 +195,70 @@ def _ground(P: SimParams, ground_wrench: Array | None) -> Array | None:
 
 def _step_with(E, P: SimParams, team: Team, cfg: SimConfig, state: SimState, inputs: UavInputs,
                u_g: Array | None) -> tuple[SimState, StepInfo]:
-    """One step with the engine E (the readable reference of kernel_step._step; see step)."""
+    """One step with the engine E (the readable reference of kernel_step._step; see step).
+
+    Event loop: integrate the rest of the step with the current taut set; if slack cables end
+    it at or beyond their length, locate the first crossing (:func:`crossing_fraction`, one
+    refinement), split the step there and apply the contact (cables.post_step); a crossing at
+    the segment start (a slack cable resting on its length) is applied before integrating.
+    Settling speed of each contact: ``dt * max(g, a_rel)`` with a_rel the relative approach
+    acceleration of the cable over the trial segment (what its free motion adds to the
+    approach speed in one step, as gravity does to a resting load).
+    Reported tension = delivered force over the step: ``(integral of t dt + impulses) / dt``.
+    """
     m = P.m
     thr_cmd, tq_cmd = E.commands(P, state, inputs)
     taut, warm = _warm_start(state)
     y = pack_state(state)
-    h_left = cfg.dt
+    dt = cfg.dt
+    h_left = dt
     t_acc = np.zeros(m)
     hg_acc = np.zeros((P.G, 6))
     impulse = np.zeros(m)
     n_slack = n_taut = 0
+    phi_end = None
     for event in range(MAX_EVENTS_PER_STEP + 1):
-        y1, tm, hm, warm1, iters, phi1 = E.rk4(P, cfg, y, h_left, thr_cmd, tq_cmd, taut, u_g, warm)
+        phi0, phid0 = E.rates(P, y)
+        bias = contact_bias(taut, phid0, cfg.slack_velocity_tol, h_left)
+        y1, tm, hm, warm1, iters, phi1 = E.rk4(P, cfg, y, h_left, thr_cmd, tq_cmd, taut, u_g, warm, bias)
         h_used = h_left
-        if event < MAX_EVENTS_PER_STEP:
-            newly = ~taut & (phi1 >= 0.0)
-            if newly.any():
-                phi0 = E.residual(P, y)
-                j = int(np.argmin(np.where(newly, np.clip(-phi0 / np.maximum(phi1 - phi0, 1e-300), 0.0, 1.0), 2.0)))
-                sj = float(np.clip(-phi0[j] / max(phi1[j] - phi0[j], 1e-300), 0.0, 1.0))
-                if sj * h_left > 1e-9:
-                    # one secant refinement of the crossing time of cable j
-                    ya, tma, hma, wa, ia, pha = E.rk4(P, cfg, y, sj * h_left, thr_cmd, tq_cmd, taut, u_g, warm)
-                    pa = pha[j]
-                    if abs(pa) > 1e-12:
-                        s2 = sj - pa * sj / (pa - phi0[j]) if pa > 0 else sj + (1 - sj) * (-pa) / (phi1[j] - pa)
-                        s2 = float(np.clip(s2, 0.0, 1.0))
-                        if s2 * h_left > 1e-9:
-                            ya, tma, hma, wa, ia, pha = E.rk4(P, cfg, y, s2 * h_left, thr_cmd, tq_cmd, taut, u_g, warm)
-                        sj = s2
-                    if sj < 1.0 - 1e-9:
-                        y1, tm, hm, warm1, iters, phi1 = ya, tma, hma, wa, ia, pha
-                        h_used = sj * h_left
+        v_settle = P.gravity * dt
+        newly = ~taut & (phi1 >= 0.0)
+        if newly.any():
+            v_settle = dt * np.maximum(P.gravity, (E.rates(P, y1)[1] - phid0) / h_left)
+        if event < MAX_EVENTS_PER_STEP and newly.any():
+            s_all = [crossing_fraction(phi0[i], phid0[i] * h_left, phi1[i]) if newly[i] else 2.0
+                     for i in range(m)]
+            j = int(np.argmin(s_all))
+            sj = float(s_all[j])
+            if sj * h_left <= START_CONTACT_TIME:
+                # contact at the segment start: apply it, then integrate the segment again
+                y, taut_new, imp, ns, nt, phi_end = E.post_step(
+                    P, cfg.restitution, cfg.projection, cfg.projection_tol, cfg.slack_velocity_tol,
+                    y.copy(), taut, 1e-6, v_settle)
+                impulse += imp
+                n_slack += ns
+                n_taut += nt
+                warm = (warm | taut_new) & taut_new
+                taut = taut_new
+                continue
+            # one refinement of the crossing time of cable j
+            ya, tma, hma, wa, ia, pha = E.rk4(P, cfg, y, sj * h_left, thr_cmd, tq_cmd, taut, u_g, warm, bias)
+            pa = pha[j]
+            if abs(pa) > 1e-12:
+                s2 = _refit(phi0[j], phid0[j] * h_left, sj, pa)
+                if s2 * h_left > START_CONTACT_TIME:
+                    ya, tma, hma, wa, ia, pha = E.rk4(P, cfg, y, s2 * h_left, thr_cmd, tq_cmd, taut, u_g, warm, bias)
+                    sj = s2
+            if sj < 1.0 - 1e-9:
+                y1, tm, hm, warm1, iters, phi1 = ya, tma, hma, wa, ia, pha
+                h_used = sj * h_left
         t_acc += tm * h_used
         hg_acc += hm * h_used
         contact_tol = 1e-6 if h_used < h_left else 0.0
         y, taut_new, imp, ns, nt, phi_end = E.post_step(
             P, cfg.restitution, cfg.projection, cfg.projection_tol, cfg.slack_velocity_tol, y1,
-            taut, contact_tol)
+            taut, contact_tol, v_settle)
         impulse += imp
         n_slack += ns
         n_taut += nt
@@ -185,11 +267,11 @@ def _step_with(E, P: SimParams, team: Team, cfg: SimConfig, state: SimState, inp
         h_left -= h_used
         if h_left <= 1e-12:
             break
-    t_mean = np.where(taut, t_acc / cfg.dt, 0.0)
-    new_state = unpack_state(y, m, state.t + cfg.dt, taut, t_mean)
+    t_mean = (t_acc + impulse) / dt
+    new_state = unpack_state(y, m, state.t + dt, taut, t_mean)
     info = StepInfo(
         tension=t_mean, taut=taut.copy(), residual=phi_end, slack_events=int(n_slack),
-        taut_events=int(n_taut), impulse=impulse, grasp_wrench=hg_acc / cfg.dt,
+        taut_events=int(n_taut), impulse=impulse, grasp_wrench=hg_acc / dt,
         grasp_W=_grasp_W(P, new_state.p_W, new_state.R_WL), lcp_iterations=int(iters),
     )
     return new_state, info

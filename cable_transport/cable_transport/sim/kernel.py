@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernel_cables import AVAILABLE, _post_step, _residual
+from .kernel_cables import AVAILABLE, _post_step, _rates, _residual
 from .kernel_rk4 import _rk4
 from .kernel_step import _advance, _attitude
 
@@ -48,19 +48,26 @@ class Engine:
     """Compiled engine used by integrator.step (see integrator._NumpyEngine)."""
 
     @staticmethod
-    def rk4(P, cfg, y, h, thr_cmd, tq_cmd, taut, u_g, warm):
+    def rk4(P, cfg, y, h, thr_cmd, tq_cmd, taut, u_g, warm, bias=None):
         K = _consts(P, cfg)
         ug = u_g if u_g is not None else _NO_UG.setdefault(P.G, np.zeros((P.G, 6)))
+        bias = np.zeros(P.m) if bias is None else np.ascontiguousarray(bias, dtype=float)
         return _rk4(y, h, thr_cmd, tq_cmd, taut, ug, warm, K, P.b_L, P.rho, P.mu, P.J_B,
-                    P.tau, P.J_L, P.com_L, P.M_g, P.D_g, P.grasp_L)
+                    P.tau, P.J_L, P.com_L, P.M_g, P.D_g, P.grasp_L, bias)
 
     @staticmethod
-    def post_step(P, e, projection, projection_tol, slack_tol, y, taut_prev, contact_tol=0.0):
+    def post_step(P, e, projection, projection_tol, slack_tol, y, taut_prev, contact_tol=0.0,
+                  settle_velocity=0.0):
         K = np.array([P.gravity, P.mass_L])
+        settle = np.broadcast_to(np.asarray(settle_velocity, dtype=float), (P.m,)).copy()
         y, taut, imp, ns, nt, phi = _post_step(y, taut_prev, contact_tol, e, projection, projection_tol,
                                           slack_tol, K, P.b_L, P.rho, P.mu, P.J_L, P.com_L,
-                                          P.M_g, P.grasp_L)
+                                          P.M_g, P.grasp_L, settle)
         return y, taut, imp, int(ns), int(nt), phi
+
+    @staticmethod
+    def rates(P, y):
+        return _rates(y, P.b_L, P.rho)
 
     @staticmethod
     def residual(P, y):

@@ -222,6 +222,8 @@ def _mass_matrix(R, mL, JL, comL, Mg, gL):
 
 # ---------------------------------------------------------------------------------------------
 # cables after the step (mirror of cables.post_step)
+MAX_PROJECTION_ITERATIONS = 8  # = cables.MAX_PROJECTION_ITERATIONS
+
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True)
 def _cable_state(y, bL, rho):
@@ -275,39 +277,47 @@ def _exp(phi):
 
 @njit(cache=True)
 def _post_step(y, taut_prev, contact_tol, e, projection, projection_tol, slack_tol,
-               K, bL, rho, mu, JL, comL, Mg, gL):
+               K, bL, rho, mu, JL, comL, Mg, gL, settle):
+    """Mirror of cables.post_step (settle (m,) [m/s]: settling speed of each contact)."""
     m = mu.shape[0]
     mL = K[1]
     oa, ov = 18, 18 + 12 * m
     n, bW, phi, phid = _cable_state(y, bL, rho)
     newly = np.zeros(m, dtype=np.bool_)
+    leaving = np.zeros(m, dtype=np.bool_)
     C = np.zeros(m, dtype=np.bool_)
-    n_leave = 0
-    ks = 0
     for i in range(m):
-        newly[i] = (not taut_prev[i]) and phi[i] >= -contact_tol
-        leaving = taut_prev[i] and phi[i] < 0.0 and phid[i] < -slack_tol
-        if leaving:
-            n_leave += 1
-        C[i] = (taut_prev[i] and not leaving) or newly[i]
-        if C[i]:
-            ks += 1
-    impulse = np.zeros(m)
-    if ks == 0:
-        return y, C, impulse, n_leave, 0, phi
-    S = np.empty(ks, dtype=np.int64)
-    j = 0
-    for i in range(m):
-        if C[i]:
-            S[j] = i
-            j += 1
-    pmax = 0.0
-    for s in range(ks):
-        pmax = max(pmax, abs(phi[S[s]]))
+        vl = max(settle[i], slack_tol)
+        newly[i] = (not taut_prev[i]) and ((phi[i] >= -contact_tol and phid[i] > -vl)
+                                           or phi[i] > 0.0)
+        leaving[i] = taut_prev[i] and phi[i] < 0.0 and phid[i] < -vl
+        C[i] = (taut_prev[i] and not leaving[i]) or newly[i]
     have_M = False
     M = np.zeros((6, 6))
-    if projection and pmax > projection_tol:
-        for _ in range(3):
+    if projection:
+        for it in range(MAX_PROJECTION_ITERATIONS):
+            any_over = False
+            for i in range(m):
+                if (not C[i]) and phi[i] > projection_tol:  # stretched by the last correction
+                    any_over = True
+                    if not taut_prev[i]:
+                        newly[i] = True
+                    leaving[i] = False
+                    C[i] = True
+            ks = 0
+            pmax = 0.0
+            for i in range(m):
+                if C[i]:
+                    ks += 1
+                    pmax = max(pmax, abs(phi[i]))
+            if ks == 0 or (pmax <= (projection_tol if it == 0 else 1e-13) and not any_over):
+                break
+            S = np.empty(ks, dtype=np.int64)
+            j = 0
+            for i in range(m):
+                if C[i]:
+                    S[j] = i
+                    j += 1
             R = y[3:12].copy().reshape(3, 3)
             M, c_, Ic_ = _mass_matrix(R, mL, JL, comL, Mg, gL)
             have_M = True
@@ -324,18 +334,30 @@ def _post_step(y, taut_prev, contact_tol, e, projection, projection_tol, slack_t
                 for k in range(3):
                     y[oa + 3 * i + k] -= n[i, k] * lam[s] / mu[i]
             n, bW, phi, phid = _cable_state(y, bL, rho)
-            pmax = 0.0
-            for s in range(ks):
-                pmax = max(pmax, abs(phi[S[s]]))
-            if pmax < 1e-13:
-                break
+    ks = 0
+    for i in range(m):
+        if C[i]:
+            ks += 1
+    impulse = np.zeros(m)
+    if ks == 0:
+        n_leave = 0
+        for i in range(m):
+            if leaving[i]:
+                n_leave += 1
+        return y, C, impulse, n_leave, 0, phi
+    S = np.empty(ks, dtype=np.int64)
+    j = 0
+    for i in range(m):
+        if C[i]:
+            S[j] = i
+            j += 1
     cvec = np.empty(ks)
     anypos = False
     act = np.empty(ks, dtype=np.bool_)
     any_new = False
     for s in range(ks):
         i = S[s]
-        ee = e if newly[i] else 0.0
+        ee = e if (newly[i] and phid[i] > settle[i]) else 0.0
         cvec[s] = phid[i] + ee * max(phid[i], 0.0)
         act[s] = cvec[s] > 0.0
         if cvec[s] > 0.0:
@@ -362,13 +384,20 @@ def _post_step(y, taut_prev, contact_tol, e, projection, projection_tol, slack_t
     n_new = 0
     for s in range(ks):
         i = S[s]
-        taut[i] = phid[i] > -slack_tol
+        taut[i] = phid[i] > -max(settle[i], slack_tol)
     for i in range(m):
-        if taut_prev[i] and not taut[i]:
+        if (taut_prev[i] or newly[i]) and not taut[i]:
             n_slack += 1
         if newly[i]:
             n_new += 1
     return y, taut, impulse, n_slack, n_new, phi
+
+
+@njit(cache=True)
+def _rates(y, bL, rho):
+    """(phi (m,), phid (m,)) of the cables (mirror of integrator._rates)."""
+    n, bW, phi, phid = _cable_state(y, bL, rho)
+    return phi, phid
 
 
 @njit(cache=True)

@@ -18,7 +18,7 @@ from .kernel_cables import _cable_state, _cross, _grasp_T, _lcp, _mass_matrix, _
 # evaluation (mirror of dynamics.evaluate)
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True)
-def _evaluate(y, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL):
+def _evaluate(y, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL, bias):
     m = mu.shape[0]
     G = Mg.shape[0]
     g, mL = K[0], K[1]
@@ -123,7 +123,7 @@ def _evaluate(y, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, c
         q = (ld0 * ld0 + ld1 * ld1 + ld2 * ld2 - phid * phid) / d
         qc = n0 * wwb[0] + n1 * wwb[1] + n2 * wwb[2]
         bvec[s] = (n0 * acc[i, 0] + n1 * acc[i, 1] + n2 * acc[i, 2] - qc + q
-                   + 2.0 * zb * wb * phid + wb * wb * (d - rho[i]))
+                   + 2.0 * zb * wb * phid + wb * wb * (d - rho[i]) + bias[i])
     X = _spd_solve_mat(M, rhs)
     xdd = X[:, 0].copy()
     iters = 0
@@ -206,12 +206,12 @@ def _polar(R):
 
 
 @njit(cache=True)
-def _rk4(y, h, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL):
+def _rk4(y, h, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL, bias):
     m = mu.shape[0]
-    k1, t1, h1, warm, it = _evaluate(y, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL)
-    k2, t2, h2, warm, it = _evaluate(y + 0.5 * h * k1, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL)
-    k3, t3, h3, warm, it = _evaluate(y + 0.5 * h * k2, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL)
-    k4, t4, h4, warm, it = _evaluate(y + h * k3, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL)
+    k1, t1, h1, warm, it = _evaluate(y, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL, bias)
+    k2, t2, h2, warm, it = _evaluate(y + 0.5 * h * k1, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL, bias)
+    k3, t3, h3, warm, it = _evaluate(y + 0.5 * h * k2, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL, bias)
+    k4, t4, h4, warm, it = _evaluate(y + h * k3, thr_cmd, tq_cmd, taut, ug, warm, K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL, bias)
     yn = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     yn[3:12] = _polar(yn[3:12].copy().reshape(3, 3)).ravel()
     oR = 18 + 3 * m

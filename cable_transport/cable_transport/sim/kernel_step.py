@@ -16,10 +16,11 @@ import math
 
 import numpy as np
 
-from .kernel_cables import _cross, _post_step, _residual, njit
+from .kernel_cables import _cross, _post_step, _rates, _residual, njit
 from .kernel_rk4 import _rk4
 
-MAX_EVENTS_PER_STEP = 4  # = integrator.MAX_EVENTS_PER_STEP
+MAX_EVENTS_PER_STEP = 8  # = integrator.MAX_EVENTS_PER_STEP
+START_CONTACT_TIME = 1e-9  # = integrator.START_CONTACT_TIME
 
 
 # ---------------------------------------------------------------------------------------------
@@ -76,19 +77,33 @@ def _attitude(JB, kp, kd, RB, wB, Rd, wd, tqmax, mode, tq_in, thr_in, tmin, tmax
 # one physics step (mirror of integrator.step after the commands)
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True)
-def _clip01(x):
-    return min(1.0, max(0.0, x))
+def _crossing_fraction(phi0, b, phi1):
+    """Mirror of integrator.crossing_fraction."""
+    if phi0 >= 0.0:
+        if b >= 0.0 or phi0 > 0.0:
+            return 0.0
+    c = phi1 - phi0 - b
+    disc = max(b * b - 4.0 * c * phi0, 0.0)
+    sq = disc ** 0.5
+    if b + sq > 0.0:
+        s = -2.0 * phi0 / (b + sq)
+    elif c != 0.0:
+        s = (-b + sq) / (2.0 * c)
+    else:
+        s = 1.0
+    return min(1.0, max(0.0, s))
 
 
 @njit(cache=True)
 def _step(y, taut, warm, thr_cmd, tq_cmd, ug, dt, e, projection, projection_tol, slack_tol,
           K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL):
-    """One step of length dt with the commands held. Returns (y_new, taut, mean tension
-    (m,) [0 on slack cables], mean grasp wrench (G,6), impulse (m,), residual (m,),
-    slack events, taut events, LCP iterations of the last evaluation, active set)."""
+    """One step of length dt with the commands held (mirror of integrator._step_with).
+    Returns (y_new, taut, delivered tension (m,) [N], mean grasp wrench (G,6), impulse (m,),
+    residual (m,), slack events, taut events, LCP iterations of the last evaluation)."""
     m = mu.shape[0]
     G = Mg.shape[0]
     Kp = K[0:2].copy()  # post-step constants [gravity, mass_L] (kernel.Engine.post_step)
+    grav = K[0]
     h_left = dt
     t_acc = np.zeros(m)
     hg_acc = np.zeros((G, 6))
@@ -98,47 +113,65 @@ def _step(y, taut, warm, thr_cmd, tq_cmd, ug, dt, e, projection, projection_tol,
     iters = 0
     phi_end = np.zeros(m)
     taut = taut.copy()
+    warm = warm.copy()
+    settle = np.empty(m)
+    bias = np.zeros(m)
     for event in range(MAX_EVENTS_PER_STEP + 1):
+        phi0, phid0 = _rates(y, bL, rho)
+        for i in range(m):
+            bias[i] = min(phid0[i] + slack_tol, 0.0) / h_left if taut[i] else 0.0
         y1, tm, hm, warm1, iters, phi1 = _rk4(y, h_left, thr_cmd, tq_cmd, taut, ug, warm, K, bL,
-                                              rho, mu, JB, tau, JL, comL, Mg, Dg, gL)
+                                              rho, mu, JB, tau, JL, comL, Mg, Dg, gL, bias)
         h_used = h_left
-        if event < MAX_EVENTS_PER_STEP:
-            any_new = False
+        any_new = False
+        for i in range(m):
+            settle[i] = grav * dt
+            if (not taut[i]) and phi1[i] >= 0.0:
+                any_new = True
+        if any_new:
+            phi1b, phid1 = _rates(y1, bL, rho)
+            for i in range(m):
+                settle[i] = dt * max(grav, (phid1[i] - phid0[i]) / h_left)
+        if event < MAX_EVENTS_PER_STEP and any_new:
+            j = 0
+            best = math.inf
             for i in range(m):
                 if (not taut[i]) and phi1[i] >= 0.0:
-                    any_new = True
-            if any_new:
-                phi0 = _residual(y, bL, rho)
-                j = 0
-                best = math.inf
+                    sc = _crossing_fraction(phi0[i], phid0[i] * h_left, phi1[i])
+                else:
+                    sc = 2.0
+                if sc < best:  # first minimum, like np.argmin
+                    best = sc
+                    j = i
+            sj = best
+            if sj * h_left <= START_CONTACT_TIME:
+                # contact at the segment start: apply it, then integrate the segment again
+                y, taut_new, imp, ns, nt, phi_end = _post_step(y.copy(), taut, 1e-6, e, projection,
+                                                               projection_tol, slack_tol, Kp, bL,
+                                                               rho, mu, JL, comL, Mg, gL, settle)
                 for i in range(m):
-                    if (not taut[i]) and phi1[i] >= 0.0:
-                        sc = _clip01(-phi0[i] / max(phi1[i] - phi0[i], 1e-300))
-                    else:
-                        sc = 2.0
-                    if sc < best:  # first minimum, like np.argmin
-                        best = sc
-                        j = i
-                sj = _clip01(-phi0[j] / max(phi1[j] - phi0[j], 1e-300))
-                if sj * h_left > 1e-9:
-                    # one secant refinement of the crossing time of cable j
-                    ya, tma, hma, wa, ia, pha = _rk4(y, sj * h_left, thr_cmd, tq_cmd, taut, ug, warm,
-                                                     K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL)
-                    pa = pha[j]
-                    if abs(pa) > 1e-12:
-                        if pa > 0:
-                            s2 = sj - pa * sj / (pa - phi0[j])
-                        else:
-                            s2 = sj + (1 - sj) * (-pa) / (phi1[j] - pa)
-                        s2 = _clip01(s2)
-                        if s2 * h_left > 1e-9:
-                            ya, tma, hma, wa, ia, pha = _rk4(y, s2 * h_left, thr_cmd, tq_cmd, taut,
-                                                             ug, warm, K, bL, rho, mu, JB, tau, JL,
-                                                             comL, Mg, Dg, gL)
-                        sj = s2
-                    if sj < 1.0 - 1e-9:
-                        y1, tm, hm, warm1, iters, phi1 = ya, tma, hma, wa, ia, pha
-                        h_used = sj * h_left
+                    impulse[i] += imp[i]
+                    warm[i] = (warm[i] or taut_new[i]) and taut_new[i]
+                n_slack += ns
+                n_taut += nt
+                taut = taut_new
+                continue
+            # one refinement of the crossing time of cable j
+            ya, tma, hma, wa, ia, pha = _rk4(y, sj * h_left, thr_cmd, tq_cmd, taut, ug, warm,
+                                             K, bL, rho, mu, JB, tau, JL, comL, Mg, Dg, gL, bias)
+            pa = pha[j]
+            if abs(pa) > 1e-12:
+                b = phid0[j] * h_left
+                c = (pa - phi0[j] - b * sj) / (sj * sj)
+                s2 = _crossing_fraction(phi0[j], b, phi0[j] + b + c)
+                if s2 * h_left > START_CONTACT_TIME:
+                    ya, tma, hma, wa, ia, pha = _rk4(y, s2 * h_left, thr_cmd, tq_cmd, taut,
+                                                     ug, warm, K, bL, rho, mu, JB, tau, JL,
+                                                     comL, Mg, Dg, gL, bias)
+                    sj = s2
+            if sj < 1.0 - 1e-9:
+                y1, tm, hm, warm1, iters, phi1 = ya, tma, hma, wa, ia, pha
+                h_used = sj * h_left
         for i in range(m):
             t_acc[i] += tm[i] * h_used
         for g in range(G):
@@ -147,7 +180,7 @@ def _step(y, taut, warm, thr_cmd, tq_cmd, ug, dt, e, projection, projection_tol,
         contact_tol = 1e-6 if h_used < h_left else 0.0
         y, taut_new, imp, ns, nt, phi_end = _post_step(y1, taut, contact_tol, e, projection,
                                                        projection_tol, slack_tol, Kp, bL, rho, mu,
-                                                       JL, comL, Mg, gL)
+                                                       JL, comL, Mg, gL, settle)
         for i in range(m):
             impulse[i] += imp[i]
         n_slack += ns
@@ -161,8 +194,7 @@ def _step(y, taut, warm, thr_cmd, tq_cmd, ug, dt, e, projection, projection_tol,
             break
     t_mean = np.zeros(m)
     for i in range(m):
-        if taut[i]:
-            t_mean[i] = t_acc[i] / dt
+        t_mean[i] = (t_acc[i] + impulse[i]) / dt
     for g in range(G):
         for k in range(6):
             hg_acc[g, k] = hg_acc[g, k] / dt

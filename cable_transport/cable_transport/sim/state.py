@@ -57,7 +57,12 @@ class SimConfig:
     dissipation; set e.g. 40 rad/s when projection=False); projection: position + velocity
     projection after every step (default, keeps |phi| at round-off);
     projection_tol [m] skip the position projection below this residual;
-    slack_velocity_tol [m/s]: a cable at its length that shortens faster than this is slack;
+    slack_velocity_tol [m/s]: a cable at its length that shortens faster than this (and than
+    its settling speed) is slack. Contacts settle (cables.post_step): a slack cable that reaches
+    its length with an approach speed below ``dt * max(g, a_rel)`` (a_rel: its free relative
+    approach acceleration, i.e. what one step of the free motion adds) is an inelastic contact
+    whatever the restitution and joins the taut set, and a taut cable shortening slower than
+    that stays taut, so a resting cable is taut and carries its load;
     wind_W (3,) [m/s] air velocity; drag_*_uav/payload: linear [N s/m] and quadratic
     [N s^2/m^2] drag on the air-relative velocity (payload drag acts at its CoM);
     force_payload_W (3,) [N] constant disturbance force at the payload CoM;
@@ -132,8 +137,8 @@ class SimState:
     [rad/s] world frame. UAVs: a_W (m,3) [m], R_WB (m,3,3), v_uav_W (m,3) [m/s], omega_B (m,3)
     [rad/s] body frame, thrust_actual (m,) [N] and torque_actual (m,3) [N m] (motor-lag states;
     equal to the saturated commands when motor_time_constant = 0), taut (m,) bool: the cable's
-    distance constraint is active. tension (m,) [N]: last step's mean tension (warm start of
-    the active set; None = zeros).
+    distance constraint is active. tension (m,) [N]: last step's delivered tension
+    (StepInfo.tension; warm start of the active set; None = zeros).
     """
 
     t: float
@@ -186,8 +191,10 @@ class UavInputs:
 class StepInfo:
     """Report of one physics step (or of the last step of :func:`advance`).
 
-    tension (m,) [N]: RK4-weighted mean cable tension over the step (0 for slack cables);
-    taut (m,) bool; residual (m,) [m] = |l_i| - rho_i after the step; slack_events /
+    tension (m,) [N]: the force each cable delivered over the step, ``(integral of t dt +
+    impulses) / dt`` (RK4-weighted tensions while taut, plus the slack-to-taut jerks and the
+    velocity projection; 0 only for a cable slack over the whole step), so that a cable that
+    is jerked every step reports what it carries; taut (m,) bool; residual (m,) [m] = |l_i| - rho_i after the step; slack_events /
     taut_events: transitions counted during the call; impulse (m,) [N s]: cable impulses of
     the slack-to-taut jerk and velocity projection of the last step; grasp_wrench (G,6):
     h_g = [force_W, torque_W] exerted by each ground end-effector on the payload at its grasp
