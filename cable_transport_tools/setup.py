@@ -29,6 +29,7 @@ setup(
             'ct_report = cable_transport_tools.report:main',
             'ct_demo = cable_transport_tools.demo:main',
             'ct_info = cable_transport_tools.info:main',
+            'ct_play = cable_transport_tools.play:main',
             'ct_plan = cable_transport_tools.plan:main',
         ],
     },

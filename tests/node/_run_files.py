@@ -4,7 +4,7 @@ so the run tools are tested on files they did not produce.
 ``write_run`` writes K ticks at ``rate_hz`` of what a lockstep run records: /sim/state_true and
 /sim/state (payload at rest at P0, UAVs at fixed anchors), /payload/reference (every other
 tick, ``ref_offset_m`` beside the payload), /anchor_references (``anchor_offset_m`` beside the
-UAVs), /tensions, /sim/applied_commands and /clock. ``bad_references`` adds, from "another
+UAVs), /tensions, /sim/applied_commands, /clock and, with ``markers``, /sim/markers at 10 Hz. ``bad_references`` adds, from "another
 publisher", references with a zero quaternion a metre away and references with NaN fields at
 the same stamps, and one NaN anchor-reference bundle: what issue 13 found in a real run.
 """
@@ -52,7 +52,7 @@ def _state(t: float, k: int, source: int) -> dict[str, Any]:
 def write_run(path: Path, ticks: int = 300, rate_hz: float = 100.0, rtf: float = 2.0,
               ref_offset_m: float = 0.0013, anchor_offset_m: float = 0.001,
               bad_references: bool = False, metadata: dict[str, dict[str, str]] | None = None,
-              ) -> Path:
+              markers: bool = False) -> Path:
     """Write the run (see module docstring); returns ``path``."""
     with open(path, 'wb') as f:
         w = Writer(f, chunk_size=16 * 1024)
@@ -61,6 +61,9 @@ def write_run(path: Path, ticks: int = 300, rate_hz: float = 100.0, rtf: float =
                      'UavCommandArray'):
             full = f'cable_transport_msgs/msg/{name}'
             reg[name] = w.register_msgdef(full, schemas.message_definition(full))
+        reg['MarkerArray'] = w.register_msgdef(
+            'visualization_msgs/msg/MarkerArray',
+            schemas.message_definition('visualization_msgs/msg/MarkerArray'))
         reg['Clock'] = w.register_msgdef('rosgraph_msgs/msg/Clock',
                                          schemas.message_definition('rosgraph_msgs/msg/Clock'))
         for name, values in (metadata or {}).items():
@@ -100,6 +103,11 @@ def write_run(path: Path, ticks: int = 300, rate_hz: float = 100.0, rtf: float =
                                for a in anchors]
                 put('/anchor_references', 'AnchorReferenceArray',
                     {'header': _header(t), 'tick': k, 'anchors': nan_anchors}, 5500)
+            if markers and k % 10 == 0:   # 10 Hz of sim time, as sim_node's default
+                put('/sim/markers', 'MarkerArray', {'markers': [{
+                    'header': _header(t), 'ns': 'payload', 'id': 0, 'type': 1, 'action': 0,
+                    'pose': _pose(P0), 'scale': {'x': 0.6, 'y': 0.6, 'z': 0.2},
+                    'color': {'r': 1.0, 'g': 0.5, 'b': 0.0, 'a': 1.0}}]}, 7000)
             put('/sim/applied_commands', 'UavCommandArray', {
                 'header': _header(t), 'tick': k, 'commands': [], 'fresh': [True] * M,
                 'latency_s': 0.004}, 6000)

@@ -176,3 +176,76 @@ def test_info_bad_input_is_one_line(runs, case, capsys) -> None:
     assert info_main([str(path)]) == 1
     out, err = capsys.readouterr()
     assert out == '' and len(err.strip().splitlines()) == 1 and err.startswith('ct_info: ')
+
+
+# ------------------------------------------------------------------------------ ct_play (no ROS)
+def test_play_remaps_and_qos_from_the_recording() -> None:
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from cable_transport_tools.playlist import PlayError, parse_remaps, qos_from_offers
+    from cable_transport_tools.recorder import qos_profiles_yaml
+
+    assert parse_remaps(['/sim/state:=/replay/state', 'tensions:=/t2']) == {
+        '/sim/state': '/replay/state', '/tensions': '/t2'}
+    for bad in ('/sim/state', '/a:=', ':=/b', '/a b:=/c', '/a=/b'):
+        with pytest.raises(PlayError, match='bad remap'):
+            parse_remaps([bad])
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    sensor = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
+    q = qos_from_offers(qos_profiles_yaml([latched]))      # what ct_record writes
+    assert q.reliable and q.transient_local and q.depth == 1 and q.from_recording
+    q = qos_from_offers(qos_profiles_yaml([latched, sensor]))
+    assert not q.reliable and not q.transient_local and q.depth == 5
+    assert qos_from_offers('') == qos_from_offers('not: [yaml') == qos_from_offers('[]')
+
+
+def test_play_selection_window_and_bad_topics(runs) -> None:
+    from cable_transport_tools.playlist import PlayError, Schedule, iter_raw, make_playlist
+
+    pl = make_playlist(runs['good'], topics=['/sim/*'], exclude=['/sim/applied_commands'],
+                       remaps={'/sim/state': '/r/state'}, start_s=0.5, duration_s=0.25)
+    assert [(t.topic, t.out_topic) for t in pl.topics] == [('/sim/state', '/r/state'),
+                                                            ('/sim/state_true', '/sim/state_true')]
+    got = list(iter_raw(pl))
+    times = [ns for _, ns, _ in got]
+    assert times == sorted(times) and pl.start_ns <= times[0] and times[-1] <= pl.end_ns
+    # 0.25 s at 200 Hz of log time, both ends included: 51 states, 50 true states (written 1 us
+    # after each state, so the last one falls outside the window)
+    assert len(got) == 51 + 50
+    assert all(isinstance(data, bytes) for _, _, data in got)   # raw CDR, not decoded
+    assert [t.topic for t in make_playlist(runs['good'], topics=['/tensions'], always=['/clock']).topics] == [
+        '/clock', '/tensions']
+    with pytest.raises(PlayError, match="matches '/nope'"):
+        make_playlist(runs['good'], topics=['/nope'])
+    with pytest.raises(PlayError, match='no such topic'):
+        make_playlist(runs['good'], remaps={'/nope': '/x'})
+    with pytest.raises(PlayError, match='past the end'):
+        make_playlist(runs['good'], start_s=100.0)
+    with pytest.raises(mcap_io.TruncatedRecording):
+        make_playlist(runs['cut'])
+    s = Schedule(2.0, 1_000_000_000)
+    s.start(10.0)
+    assert s.due(1_500_000_000) == pytest.approx(10.25)
+    s.shift(1.0)                                     # a pause of 1 s
+    assert s.due(1_500_000_000) == pytest.approx(11.25)
+    s0 = Schedule(0.0, 0)
+    s0.start(3.0)
+    assert s0.due(10**12) == 3.0
+    with pytest.raises(PlayError):
+        Schedule(-1.0, 0)
+
+
+@pytest.mark.parametrize('argv, expect', [
+    (['--topics', '/nope'], "matches '/nope'"),
+    (['--remap', 'x'], 'bad remap'),
+    (['--rate', '-2'], '--rate must be >= 0'),
+])
+def test_play_bad_input_is_one_line_without_starting_ros(runs, argv, expect, capsys) -> None:
+    from cable_transport_tools.play import main as play_main
+
+    assert play_main([str(runs['good']), *argv]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and expect in err and err.startswith('ct_play: ')
+    assert play_main([str(runs['junk'])]) == 1
+    assert 'not an MCAP file' in capsys.readouterr().err
