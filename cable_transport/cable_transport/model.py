@@ -280,8 +280,8 @@ class Team:
         if len(axes) == 0 or len(set(axes)) != len(axes) or any(a < 0 or a > 5 for a in axes):
             raise ConfigError("task_axes", f"must be distinct indices in 0..5, got {axes}")
         object.__setattr__(self, "task_axes", tuple(sorted(axes)))
-        if m < len(axes):
-            raise ConfigError("uavs", f"m = {m} cables < task dimension n = {len(axes)}")
+        if m < len(axes) and not self.ground:  # ground robots (paper 2) can supply the rest
+            raise ConfigError("uavs", f"m = {m} cables < task dimension n = {len(axes)} and no ground robots")
         rho = _array("cables.length", self.cable_lengths)
         if rho.shape != (m,):
             raise ConfigError("cables.length", f"expected {m} lengths, got shape {rho.shape}")

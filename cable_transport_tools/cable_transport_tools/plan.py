@@ -51,7 +51,7 @@ def plan_json(prob: PlanProblem, r: PlanResult) -> dict[str, Any]:
     doc.update(T=prob.T, t=r.t.tolist(), phi=r.phi.tolist(), phidot=r.phidot.tolist(),
                phiddot=r.phiddot.tolist(), tensions=r.tensions.tolist(), h_g=r.h_g.tolist(),
                h_od=r.h_od.tolist(), h_oa=r.h_oa.tolist(), h_og=r.h_og.tolist(), l=r.l.tolist(),
-               theta=prob.theta.tolist())
+               theta=prob.theta.tolist(), trajectory=prob.trajectory.to_dict(), phiddot_max=prob.phiddot_max)
     if not r.ok:
         doc["J"] = None
     return doc

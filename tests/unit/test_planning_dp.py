@@ -96,7 +96,7 @@ def test_case_study_regression_values(case, J, phi0):
 def test_phiddot_bound_and_fixed_start():
     base = yaml.safe_load(CASES["case1"].read_text())
     d = copy.deepcopy(base)
-    d.update(grid=[77, 11], phiddot_max=4.0, phi={"min": 0.05, "max_deg": 90, "start": 0.5})
+    d.update(grid=[77, 21], phiddot_max=4.0, phi={"min": 0.05, "max_deg": 90, "start": 0.5})
     r = plan(problem_from_dict(d))
     assert r.ok
     assert r.phi0 == pytest.approx(0.5, abs=0.5 * (np.pi / 2 - 0.05) / 76)
@@ -109,6 +109,7 @@ def test_phiddot_bound_and_fixed_start():
     ({"weights": [0.9, -0.1, 0.0]}, "weights[1]"),
     ({"grid": [100, 20]}, "grid"),
     ({"T": 0}, "T"),
+    ({"grid": [77, 11], "phiddot_max": 2.0}, "phiddot_max"),  # 2 * 0.05 < the phidot step 0.4
     ({"volume": {"kind": "cube"}}, "volume.kind"),
     ({"phi": {"min": 1.0, "max": 0.5}}, "phi.min"),
     ({"phi": {"min": 0.05, "max_deg": 90, "start": 2.0}}, "phi.start"),

@@ -69,6 +69,15 @@ class PlanProblem:
     ug_lo: Array | None = None
     ug_hi: Array | None = None
 
+    def __post_init__(self) -> None:
+        if self.phiddot_max is not None and self.n_phidot > 1:
+            step = 2.0 * self.phidot_max / (self.n_phidot - 1)
+            if self.phiddot_max * self.T < step * (1.0 - 1e-9):
+                raise ConfigError("phiddot_max", f"phiddot_max T = {self.phiddot_max * self.T:g} rad/s is below the phidot"
+                                  f" grid step {step:g} rad/s, so phidot could never change: refine the phidot grid"
+                                  f" (n_phidot >= {int(np.ceil(2 * self.phidot_max / (self.phiddot_max * self.T))) + 1})"
+                                  " or raise the bound")
+
     @property
     def K(self) -> int:
         """Number of samples k = 0..K-1 (t_k = k T, up to the trajectory's duration)."""

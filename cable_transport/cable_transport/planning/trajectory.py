@@ -73,6 +73,15 @@ class ObjectTrajectory:
                     raise ConfigError(f"trajectory.{name}[{i}]", f"ends after the duration {self.duration}")
                 prev = s.t1
 
+    def to_dict(self) -> dict[str, Any]:
+        """The :func:`trajectory_from_dict` mapping of this trajectory (R0 must be I)."""
+        if not np.allclose(self.R0, np.eye(3)):
+            raise ValueError("only trajectories starting at R_o = I have a dict form")
+        return {"start": self.p0.tolist(), "duration": self.duration,
+                "segments": [{"t0": s.t0, "t1": s.t1, "to": s.target.tolist()} for s in self.segments],
+                "rotations": [{"t0": r.t0, "t1": r.t1, "axis": r.axis.tolist(), "angle_deg": float(np.degrees(r.angle))}
+                              for r in self.rotations]}
+
     def sample(self, t: Array) -> dict[str, Array]:
         """Object motion at times t (K,): ``p`` (K, 3), ``R`` (K, 3, 3), ``v`` (K, 6) =
         [pdot, omega], ``vdot`` (K, 6), all world frame."""
