@@ -106,18 +106,23 @@ def _qos_profile(q: Any) -> Any:
                     else DurabilityPolicy.VOLATILE))
 
 
-def _publishers(node: Any, playlist: Playlist) -> list[Any]:
+def message_classes(playlist: Playlist) -> list[type]:
+    """The installed message class of every topic (publishers need one; the bytes are not
+    decoded with it).
+
+    Raises:
+        PlayError: a type is not installed here.
+    """
     from .recorder import _message_class
 
-    pubs = []
+    out = []
     for t in playlist.topics:
         try:
-            cls = _message_class(t.type_name)
+            out.append(_message_class(t.type_name))
         except (ImportError, AttributeError, ValueError, LookupError):
             raise PlayError(f'{t.topic} has type {t.type_name}, which is not installed here; '
                             f'--exclude {t.topic} plays the rest') from None
-        pubs.append(node.create_publisher(cls, t.out_topic, _qos_profile(t.qos)))
-    return pubs
+    return out
 
 
 def play(node: Any, playlist: Playlist, *, rate: float = 1.0, loop: bool = False,
@@ -130,7 +135,8 @@ def play(node: Any, playlist: Playlist, *, rate: float = 1.0, loop: bool = False
     """
     from rosgraph_msgs.msg import Clock
 
-    pubs = _publishers(node, playlist)
+    pubs = [node.create_publisher(cls, t.out_topic, _qos_profile(t.qos))
+            for cls, t in zip(message_classes(playlist), playlist.topics)]
     clock_pub = node.create_publisher(Clock, '/clock', 10) if clock_rate_hz > 0 else None
     report = PlayReport(published={t.out_topic: 0 for t in playlist.topics},
                         log_span_s=(playlist.end_ns - playlist.start_ns) * 1e-9)
@@ -250,6 +256,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         has_clock = any(t.topic == '/clock' for t in names)
         playlist = make_playlist(args.mcap, args.topics, args.exclude, remaps, args.start,
                                  args.duration, always=['/clock'] if args.clock else [])
+        message_classes(playlist)   # every type installed? (before ROS starts)
         return _run(args, playlist, clock_rate_hz=args.clock_rate if args.clock and not has_clock else 0.0)
     except RecordingError as err:
         print(f'ct_play: {err}', file=sys.stderr)

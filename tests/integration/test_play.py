@@ -70,10 +70,12 @@ def test_rate_1_keeps_the_original_timing_remaps_and_plays_the_clock(ros_process
                                        '--remap', '/sim/state_true:=/replay/state_true'])
             assert spin_until(node, lambda: len(got['/sim/state']) >= ticks and
                               len(got['/replay/state_true']) >= ticks and
-                              len(got['/sim/markers']) >= ticks // 10 or proc.poll() is not None,
+                              len(got['/sim/markers']) >= ticks // 10 and
+                              len(got['/clock']) >= ticks or proc.poll() is not None,
                               timeout=60.0), proc.describe()
             spin_until(node, lambda: proc.poll() is not None, 10.0)
             assert proc.wait(timeout=10) == 0, proc.describe()
+            spin_until(node, lambda: len(got['/clock']) >= ticks, 5.0)   # take what is queued
         finally:
             node.destroy_node()
     states = got['/sim/state'].messages()
@@ -95,7 +97,7 @@ def test_rate_1_keeps_the_original_timing_remaps_and_plays_the_clock(ros_process
 def test_rate_0_delivers_everything_faster_than_real_time(ros_process, tmp_path) -> None:
     from cable_transport_msgs.msg import SystemState
 
-    ticks = 1000   # 10 s of recording (rtf 1)
+    ticks = 500   # 5 s of recording (rtf 1)
     path = write_run(tmp_path / 'run.mcap', ticks=ticks, rtf=1.0)
     with private_context() as ctx:
         node, got = _listen(ctx, {'/sim/state': SystemState})
@@ -111,4 +113,33 @@ def test_rate_0_delivers_everything_faster_than_real_time(ros_process, tmp_path)
             node.destroy_node()
     states = got['/sim/state'].messages()
     assert [m.tick for _, m in states] == list(range(ticks)), proc.describe()
-    assert states[-1][0] - states[0][0] < 5.0     # the recording spans 10 s
+    assert states[-1][0] - states[0][0] < 2.5     # the recording spans 5 s
+
+
+def test_loop_and_a_generated_clock_until_interrupted(ros_process, tmp_path) -> None:
+    """A recording without /clock: --clock generates one from the log times (as ros2 bag play
+    does); --loop plays it again until Ctrl-C, which ends the player cleanly."""
+    from cable_transport_msgs.msg import SystemState
+    from rosgraph_msgs.msg import Clock
+
+    from _run_files import WALL0_NS
+
+    ticks = 50   # 0.5 s of recording
+    path = write_run(tmp_path / 'run.mcap', ticks=ticks, rtf=1.0, clock=False)
+    with private_context() as ctx:
+        node, got = _listen(ctx, {'/sim/state': SystemState, '/clock': Clock})
+        try:
+            proc = ros_process(PLAY + [str(path), '--topics', '/sim/state', '--clock', '--loop',
+                                       '--clock-rate', '50', '--wait-subscribers', '-q'])
+            assert spin_until(node, lambda: len(got['/sim/state']) >= 2 * ticks + 5
+                              or proc.poll() is not None, timeout=60.0), proc.describe()
+            assert proc.stop() == 0, proc.describe()
+        finally:
+            node.destroy_node()
+    ticks_seen = [m.tick for _, m in got['/sim/state'].messages()]
+    assert ticks_seen[:2 * ticks] == list(range(ticks)) * 2
+    clocks = [m.clock.sec + 1e-9 * m.clock.nanosec for _, m in got['/clock'].messages()]
+    assert len(clocks) >= 20   # ~50 Hz over > 1 s
+    first, last = WALL0_NS * 1e-9, WALL0_NS * 1e-9 + (ticks - 1) * 0.01
+    assert all(first - 1e-6 <= c <= last + 1e-6 for c in clocks)   # the recording's log times
+    assert 'Traceback' not in proc.stderr()

@@ -52,7 +52,7 @@ def _state(t: float, k: int, source: int) -> dict[str, Any]:
 def write_run(path: Path, ticks: int = 300, rate_hz: float = 100.0, rtf: float = 2.0,
               ref_offset_m: float = 0.0013, anchor_offset_m: float = 0.001,
               bad_references: bool = False, metadata: dict[str, dict[str, str]] | None = None,
-              markers: bool = False) -> Path:
+              markers: bool = False, clock: bool = True) -> Path:
     """Write the run (see module docstring); returns ``path``."""
     with open(path, 'wb') as f:
         w = Writer(f, chunk_size=16 * 1024)
@@ -79,7 +79,8 @@ def write_run(path: Path, ticks: int = 300, rate_hz: float = 100.0, rtf: float =
 
             put('/sim/state', 'SystemState', _state(t, k, 1))
             put('/sim/state_true', 'SystemState', _state(t, k, 0), 1000)
-            put('/clock', 'Clock', {'clock': _time(t)}, 2000)
+            if clock:
+                put('/clock', 'Clock', {'clock': _time(t)}, 2000)
             if k % 2 == 0:
                 p = (P0[0] + ref_offset_m, P0[1], P0[2])
                 put('/payload/reference', 'PayloadReference', _reference(t, k, p), 3000)

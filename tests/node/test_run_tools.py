@@ -249,3 +249,21 @@ def test_play_bad_input_is_one_line_without_starting_ros(runs, argv, expect, cap
     assert len(err.splitlines()) == 1 and expect in err and err.startswith('ct_play: ')
     assert play_main([str(runs['junk'])]) == 1
     assert 'not an MCAP file' in capsys.readouterr().err
+
+
+def test_play_a_type_that_is_not_installed_is_one_line(tmp_path, capsys) -> None:
+    from mcap_ros2.writer import Writer
+
+    from cable_transport_tools.play import main as play_main
+
+    path = tmp_path / 'foreign.mcap'
+    with open(path, 'wb') as f:
+        w = Writer(f)
+        schema = w.register_msgdef('their_pkg/msg/Thing', 'float64 x\n')
+        for k in range(3):
+            w.write_message('/thing', schema, {'x': float(k)}, log_time=k, publish_time=k)
+        w.finish()
+    assert play_main([str(path)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err == ('ct_play: /thing has type their_pkg/msg/Thing, which is not installed here; '
+                   '--exclude /thing plays the rest')
