@@ -18,6 +18,7 @@ set(msg_files
   "msg/UavCommand.msg"
   "msg/UavCommandArray.msg"
   "msg/GroundCommand.msg"
+  "msg/PlannedFormation.msg"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}

@@ -23,3 +23,6 @@ bool[] cable_taut
 float64[] cable_residual
 # TRUE or MEASURED
 uint8 source
+# one entry per ground end-effector: the wrench h_g it exerts on the payload at its grasp point,
+# averaged over the last tick (paper 2, eq. (1)) [N, N m; world] (empty without ground robots)
+geometry_msgs/Wrench[] ground_wrench

@@ -141,9 +141,11 @@ def _body_from_row(row: Array) -> BodyState:
 
 
 def system_state_bytes(team: Any, state: Any, tension: Array, taut: Sequence[bool],
-                       residual: Array, tick: int, source: int, frame_id: str = 'world') -> bytes:
-    """Core SimState (+ cable tension [N] (m,), taut (m,), residual [m] (m,)) -> the CDR bytes
-    of a SystemState (the hot path of sim_node: no per-body message objects).
+                       residual: Array, tick: int, source: int, frame_id: str = 'world',
+                       ground_wrench: Array | None = None) -> bytes:
+    """Core SimState (+ cable tension [N] (m,), taut (m,), residual [m] (m,), grasp wrenches
+    h_g (G, 6) [N, N m; world] of the last tick) -> the CDR bytes of a SystemState (the hot
+    path of sim_node: no per-body message objects).
 
     ``header.stamp`` = ``state.t`` (sim time). UAV ``omega_B`` is rotated to the world frame.
     Tensions are clipped at 0 (a cable cannot push).
@@ -160,16 +162,18 @@ def system_state_bytes(team: Any, state: Any, tension: Array, taut: Sequence[boo
         tick=int(tick), source=int(source), payload=_body_from_row(rows[0]), uavs=rows[1:],
         ground=ground_body_rows(team, state),
         cable_tension=np.maximum(np.asarray(tension, dtype=float), 0.0),
-        cable_taut=[bool(x) for x in taut], cable_residual=np.asarray(residual, dtype=float))
+        cable_taut=[bool(x) for x in taut], cable_residual=np.asarray(residual, dtype=float),
+        ground_wrench=(np.zeros((len(team.ground), 6)) if ground_wrench is None
+                       else np.asarray(ground_wrench, dtype=float).reshape(-1, 6)))
     return STATE_CODEC.encode(msg)
 
 
 def system_state_msg(team: Any, state: Any, tension: Array, taut: Sequence[bool],
                      residual: Array, tick: int, source: int,
-                     frame_id: str = 'world') -> SystemState:
+                     frame_id: str = 'world', ground_wrench: Array | None = None) -> SystemState:
     """:func:`system_state_bytes` decoded: the message sim_node publishes, as an object."""
     return STATE_CODEC.decode(system_state_bytes(team, state, tension, taut, residual, tick,
-                                                 source, frame_id))
+                                                 source, frame_id, ground_wrench))
 
 
 def system_state_arrays(msg: SystemState) -> dict[str, Array]:

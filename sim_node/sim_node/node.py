@@ -65,7 +65,9 @@ class SimNode(Node):
         advance(self.team, c.sim, warm, hover, c.steps_per_tick, self.ground_wrench)
         measure(warm, c.sim, np.random.default_rng(0))
         self.table = CommandTable(self.hover_rows, self._safe_row, self._param('command_timeout_s'))
-        self.gate = LockstepGate(m, self._param('lockstep_timeout_s'))
+        # hetero scenarios: ground robot j is lockstep slot m + j
+        self.gate = LockstepGate(m + (G if c.ground_lockstep else 0), self._param('lockstep_timeout_s'))
+        self.grasp_wrench = np.zeros((G, 6))  # h_g of the last tick [N, N m; world]
         self.rt = RealtimeStats(c.control_period_s)
         self.rt_latency = LatencyTracker(m)  # real-time mode: commands lag the clock
         self.tick = 0
@@ -113,14 +115,17 @@ class SimNode(Node):
         return conv.level_row(self.safe_thrust[i], self.state.R_WB[i])
 
     # ------------------------------------------------------------------ clock protocol
+    def _command_topics(self) -> list[str]:
+        G = len(self.team.ground) if self.c.ground_lockstep else 0
+        return [f'/uav{i}/command' for i in range(self.team.m)] + [f'/ground{j}/command' for j in range(G)]
+
     def _loop_closed(self) -> bool:
         return self.count_subscribers('/sim/state') > 0 and all(
-            self.count_publishers(f'/uav{i}/command') > 0 for i in range(self.team.m))
+            self.count_publishers(t) > 0 for t in self._command_topics())
 
     def _not_connected(self) -> list[str]:
         out = [] if self.count_subscribers('/sim/state') > 0 else ['a /sim/state subscriber']
-        return out + [f'a /uav{i}/command publisher' for i in range(self.team.m)
-                      if self.count_publishers(f'/uav{i}/command') == 0]
+        return out + [f'a {t} publisher' for t in self._command_topics() if self.count_publishers(t) == 0]
 
     def _on_startup(self) -> None:
         if self.c.mode == 'lockstep' and not self._loop_closed() \
@@ -146,11 +151,15 @@ class SimNode(Node):
         elif self.gate.expired(now + TIMER_SLACK_S):
             self.gate.count_timeout()
             self.get_logger().warning(
-                f'tick {self.tick}: no command from UAV {self.gate.missing()} within '
+                f'tick {self.tick}: no command from {self._missing_names()} within '
                 f'lockstep_timeout_s ({self.gate.timeout_s:g} s wall); advancing with the last '
                 f'(or hover) commands ({self.gate.timeouts} timeouts so far)',
                 throttle_duration_sec=5.0)
             self._advance()
+
+    def _missing_names(self) -> str:
+        m = self.team.m
+        return ', '.join(f'UAV {i}' if i < m else f'ground robot {i - m}' for i in self.gate.missing())
 
     def _on_params(self, params) -> None:
         for p in params:
@@ -187,6 +196,9 @@ class SimNode(Node):
             self.get_logger().warn(f'rejected GroundCommand: {reason}', throttle_duration_sec=1.0)
             return
         self.ground_wrench[msg.robot_id] = w
+        if self.c.mode == 'lockstep' and self.c.ground_lockstep \
+                and self.gate.arrive(self.team.m + msg.robot_id, msg.tick):
+            self._advance(latency_s=time.monotonic() - self._t_state_pub)
 
     def _advance(self, latency_s: float = -1.0) -> None:
         """Apply the commands of the open tick for one control period; ``latency_s`` [s, wall]:
@@ -199,9 +211,11 @@ class SimNode(Node):
         applied = conv.applied_commands_msg(rows, self.last_cmd, self.table.stale(), self.tick,
                                             self.state.t, latency_s)
         inputs = conv.stack_rows(rows)
-        self.state, info = advance(self.team, self.c.sim, self.state, inputs,
+        self.state, info = advance(self.team, self.c.sim_at(self.state.t), self.state, inputs,
                                    self.c.steps_per_tick, self.ground_wrench)
         self.tension, self.taut, self.residual = info.tension, info.taut, info.residual
+        if self.team.ground:
+            self.grasp_wrench = np.asarray(info.grasp_wrench, dtype=float).reshape(-1, 6)
         self.slack_events += int(info.slack_events)
         self.taut_events += int(info.taut_events)
         self.tick += 1
@@ -214,11 +228,13 @@ class SimNode(Node):
         s, k = self.state, self.tick
         args = (self.tension, self.taut, self.residual, k)
         noisy = measure(s, self.c.sim, self.rng)
-        self.pub_meas.publish(conv.system_state_bytes(self.team, noisy, *args, SystemState.MEASURED))
+        self.pub_meas.publish(conv.system_state_bytes(self.team, noisy, *args, SystemState.MEASURED,
+                                                      ground_wrench=self.grasp_wrench))
         t_sent = time.monotonic()  # the loop starts here: what follows counts in it
         if applied is not None:
             self.pub_applied.publish(applied)
-        self.pub_true.publish(conv.system_state_bytes(self.team, s, *args, SystemState.TRUE))
+        self.pub_true.publish(conv.system_state_bytes(self.team, s, *args, SystemState.TRUE,
+                                                      ground_wrench=self.grasp_wrench))
         stamp = conv.stamp_from_seconds(s.t)
         if s.t >= self._t_clock + self._param('clock_period_s') - 1e-9:
             self.pub_clock.publish(fast_class(ClockMsg)(clock=conv.fast_stamp_from_seconds(s.t)))

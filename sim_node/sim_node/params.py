@@ -2,7 +2,7 @@
 translation into the core's Team and SimConfig (docs/GRAPH_CONTRACT.md, "Parameters")."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -47,6 +47,13 @@ PARAMS: list[tuple[str, Any, str, tuple[float, float] | None, bool]] = [
      'command is replaced, not queued; ct_demo uses 1 in real-time runs)', (1, 1000), True),
     ('marker_rate_hz', 10.0, 'Rate of /sim/markers [Hz, sim time]; 0 = off', (0.0, 1000.0), False),
     ('restitution', 0.0, 'Restitution of the slack-to-taut cable jerk [-]', (0.0, 1.0), True),
+    ('ground_lockstep', False, 'Lockstep: every tick also waits for a /ground{j}/command with its '
+     'tick from every ground robot (the hetero scenarios; off: the latest ground command is '
+     'applied, at any rate)', None, True),
+    ('disturbance_force', [0.0, 0.0, 0.0], 'Disturbance force on the payload CoM [N, world] (3), '
+     'applied during disturbance_window_s', (-1e4, 1e4), True),
+    ('disturbance_window_s', [0.0, 0.0], 'Sim-time window [start, end] [s] of disturbance_force',
+     (0.0, 1e7), True),
 ]
 
 
@@ -91,6 +98,14 @@ class SimNodeConfig:
     control_period_s: float
     steps_per_tick: int
     seed: int
+    ground_lockstep: bool = False
+    disturbed: SimConfig | None = None  # sim with the disturbance force, None = no disturbance
+    disturbance_window_s: tuple[float, float] = (0.0, 0.0)
+
+    def sim_at(self, t: float) -> SimConfig:
+        """The SimConfig of the tick starting at sim time t [s] (disturbance window)."""
+        lo, hi = self.disturbance_window_s
+        return self.disturbed if self.disturbed is not None and lo <= t + 1e-9 < hi else self.sim
 
 
 def declare_parameters(node: Node) -> SimNodeConfig:
@@ -118,5 +133,14 @@ def declare_parameters(node: Node) -> SimNodeConfig:
         'sigma_velocity': float(get('noise.velocity')),
         'sigma_attitude': float(get('noise.attitude')), 'sigma_rate': float(get('noise.rate')),
     })
+    force = np.array(get('disturbance_force'), dtype=float)
+    window = np.array(get('disturbance_window_s'), dtype=float)
+    if force.shape != (3,):
+        raise ConfigError('disturbance_force', f'expected 3 values, got {force.shape}')
+    if window.shape != (2,) or window[0] > window[1]:
+        raise ConfigError('disturbance_window_s', f'expected [start, end] with start <= end, got {window.tolist()}')
     return SimNodeConfig(team=team, sim=sim, mode=mode, control_period_s=steps / physics,
-                         steps_per_tick=steps, seed=int(get('seed')))
+                         steps_per_tick=steps, seed=int(get('seed')),
+                         ground_lockstep=bool(get('ground_lockstep')) and len(team.ground) > 0,
+                         disturbed=replace(sim, force_payload_W=force) if np.any(force != 0.0) else None,
+                         disturbance_window_s=(float(window[0]), float(window[1])))

@@ -52,6 +52,7 @@ class Driver(Node):
         self.diag: list[DiagnosticArray] = []
         self.markers: list[MarkerArray] = []
         self.silent: set[int] = set()
+        self.hover = HOVER_ROWS  # command rows answered for each UAV
         self.silent_from_tick = 0
         self.bad_at_tick: int | None = None
         self.create_subscription(SystemState, '/sim/state', self._on_state, QOS_CONTROL)
@@ -68,10 +69,10 @@ class Driver(Node):
             nan_cmd.thrust = math.nan
             self.pubs[3].publish(nan_cmd)
             self.pubs[0].publish(conv.command_from_row(HOVER_ROWS[0], 99, k, t).to_msg())
-        for i in range(M):
+        for i in range(len(self.pubs)):
             if i in self.silent and k >= self.silent_from_tick:
                 continue
-            self.pubs[i].publish(conv.command_from_row(HOVER_ROWS[i], i, k, t).to_msg())
+            self.pubs[i].publish(conv.command_from_row(self.hover[i], i, k, t).to_msg())
 
 
 @pytest.fixture
@@ -241,6 +242,35 @@ def test_ground_robot_team_publishes_end_effectors_and_takes_ground_commands(ctx
         n = len(drv.true)
         assert spin_until(ex, lambda: len(drv.true) > n + 2, timeout=30.0)
         assert np.isfinite(conv.system_state_arrays(drv.true[-1])['p_W']).all()
+    finally:
+        _teardown(sim, drv, ex)
+
+
+def test_ground_lockstep_waits_for_the_ground_commands_and_reports_grasp_wrenches(ctx):
+    """ground_lockstep: a tick with every UAV command but no ground command does not advance
+    until the ground commands of that tick arrive; /sim/state carries h_g of every robot."""
+    from cable_transport.model import load_team
+    from cable_transport.planning.problem import CONFIG_DIR
+    from cable_transport_msgs.msg import GroundCommand
+
+    path = CONFIG_DIR / 'hetero_sec4_sim.yaml'
+    team = load_team(path)
+    sim, drv, ex = _setup(ctx, lockstep_timeout_s=30.0, team_config=str(path), ground_lockstep=True)
+    drv.pubs = [drv.create_publisher(UavCommand, f'/uav{i}/command', QOS_CONTROL) for i in range(team.m)]
+    drv.hover = conv.rows_from_inputs(hover_inputs(team, initial_state(team)))
+    gpubs = [drv.create_publisher(GroundCommand, f'/ground{j}/command', QOS_CONTROL) for j in range(2)]
+    try:
+        assert spin_until(ex, lambda: len(drv.measured) >= 1, timeout=30.0)
+        spin_until(ex, lambda: False, timeout=0.5)
+        assert sim.tick == 0 and len(drv.measured) == 1  # UAV commands alone do not advance it
+        for j, pub in enumerate(gpubs):
+            cmd = GroundCommand(robot_id=j, tick=0)
+            cmd.wrench.force.z = 3.0
+            pub.publish(cmd)
+        assert spin_until(ex, lambda: len(drv.measured) >= 2, timeout=10.0)
+        st = drv.true[-1]
+        assert len(st.ground_wrench) == 2 and sim.gate.timeouts == 0
+        assert all(np.isfinite(w.force.z) for w in st.ground_wrench)
     finally:
         _teardown(sim, drv, ex)
 
