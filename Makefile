@@ -53,7 +53,7 @@ RUN_ENV := AMENT_PREFIX_PATH="$${AMENT_PREFIX_PATH:-$(ABS_VENV)}" \
            ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 ROS_ENV := $(RUN_ENV) ROS_PYTHON_CHECK_FIELDS=1
 
-.PHONY: all setup venv msgs install test pytest colcon colcon-check lint-docker demo bench clean
+.PHONY: all setup venv msgs install test pytest colcon colcon-check lint-docker demo bench multihost clean
 
 all: setup
 
@@ -165,6 +165,13 @@ bench: setup
 	@if [ -f bench/__main__.py ]; then $(RUN_ENV) $(VPY) -m bench $(BENCH_ARGS); \
 	 elif [ -f bench/run_all.py ]; then $(RUN_ENV) $(VPY) bench/run_all.py $(BENCH_ARGS); \
 	 else echo "error: no benchmarks yet (bench/__main__.py or bench/run_all.py)"; exit 1; fi
+
+# The graph across hosts: ground station and 8 vehicles in network namespaces (needs root and
+# iproute2), scenario B against one host, a 1 s link cut; prints the table and writes
+# $(MULTIHOST_RESULTS). `make test` runs only the short multi-host cases.
+MULTIHOST_RESULTS ?= bench/results/multihost.json
+multihost: setup
+	$(ROS_ENV) CT_MULTIHOST=1 CT_MULTIHOST_RESULTS=$(MULTIHOST_RESULTS) $(VPY) -m pytest tests/multihost $(MULTIHOST_ARGS)
 
 clean:
 	rm -rf $(VENV) $(ROS_WS)/build $(ROS_WS)/install $(ROS_WS)/log

@@ -16,6 +16,7 @@ import sys
 import time
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import Callable, Mapping
 
 from cable_transport.errors import ConfigError
 
@@ -24,13 +25,14 @@ from .report import format_table, report
 from .scenario import Scenario, config_dir, list_scenarios, load_scenario, node_commands
 
 
-def _env(domain_id: int | None) -> dict[str, str]:
+def _env(domain_id: int | None, overrides: Mapping[str, str] | None = None) -> dict[str, str]:
     env = dict(os.environ)
     env.setdefault("AMENT_PREFIX_PATH", sys.prefix)
     env["ROS_DOMAIN_ID"] = str(domain_id if domain_id is not None
                                else int(env.get("ROS_DOMAIN_ID", 0)) or 40 + os.getpid() % 50)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["PYTHONUNBUFFERED"] = "1"
+    env.update(overrides or {})  # e.g. multi-host discovery (cable_transport_tools.multihost)
     return env
 
 
@@ -67,8 +69,9 @@ class _Progress:
     """Follows /sim/diagnostics (1 Hz of sim time) to print progress."""
 
     def __init__(self, env: dict[str, str]) -> None:
-        os.environ["ROS_DOMAIN_ID"] = env["ROS_DOMAIN_ID"]
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        # the graph's own discovery settings (domain, range, static peers, transports)
+        os.environ.update({k: v for k, v in env.items()
+                           if k.startswith(("ROS_", "FASTDDS_", "FASTRTPS_"))})
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -128,8 +131,14 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                  duration_s: float | None = None, mode: str | None = None,
                  domain_id: int | None = None, figures: bool = True,
                  wall_timeout_s: float | None = None, quiet: bool = False,
-                 record_per_uav_topics: bool = False) -> dict:
-    """Run one scenario end to end; returns the summary (also written next to the MCAP)."""
+                 record_per_uav_topics: bool = False,
+                 env_overrides: Mapping[str, str] | None = None,
+                 launcher: Callable[[str, list[str]], list[str]] | None = None) -> dict:
+    """Run one scenario end to end; returns the summary (also written next to the MCAP).
+
+    ``env_overrides`` go into every process's environment after the defaults (localhost
+    discovery); ``launcher(name, argv)`` returns the argv actually started, right before each
+    start (e.g. inside another network namespace: cable_transport_tools.multihost)."""
     # a float: sim_node declares duration_s as a double and refuses an integer
     duration = float(duration_s if duration_s is not None else sc.duration_s)
     if not duration > 0.0:
@@ -137,7 +146,7 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     runs_dir.mkdir(parents=True, exist_ok=True)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     mcap_path = runs_dir / f"{stamp}-{sc.name}.mcap"
-    env = _env(domain_id)
+    env = _env(domain_id, env_overrides)
     commands = node_commands(sc, composed=composed, duration_s=duration, mode=mode)
     meta = {
         "scenario": sc.name, "description": sc.description, "mode": mode or sc.mode,
@@ -163,7 +172,8 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     with NodeProcesses(env, log_dir) as procs:
         try:
             progress = _Progress(env)
-            p = procs.start("ct_record", rec_argv)
+            launch = launcher or (lambda _name, argv: argv)
+            p = procs.start("ct_record", launch("ct_record", rec_argv))
             scheduling["ct_record"] = _schedule("ct_record", p.pid, realtime)
             for name, argv in commands:
                 if name == "sim_node":
@@ -173,7 +183,7 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                     if missing and not quiet:
                         print(f"  {sc.name}: no publisher of {', '.join(missing)} after "
                               f"{READY_TIMEOUT_S:.0f} s; starting the simulator anyway", flush=True)
-                p = procs.start(name, argv)
+                p = procs.start(name, launch(name, argv))
                 scheduling[name] = _schedule(name, p.pid, realtime)
             last_print, last_sim = 0.0, 0.0
             tty = sys.stdout.isatty()
