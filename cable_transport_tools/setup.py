@@ -30,6 +30,7 @@ setup(
             'ct_demo = cable_transport_tools.demo:main',
             'ct_info = cable_transport_tools.info:main',
             'ct_play = cable_transport_tools.play:main',
+            'ct_regress = cable_transport_tools.regress:main',
             'ct_plan = cable_transport_tools.plan:main',
         ],
     },

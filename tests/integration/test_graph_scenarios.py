@@ -158,3 +158,21 @@ def test_run_duration_is_checked_and_taken_as_float(tmp_path: Path) -> None:
         with pytest.raises(ConfigError, match="duration_s"):
             run_scenario(sc, tmp_path, duration_s=bad)
     assert not any(tmp_path.iterdir())
+
+
+def test_open_loop_regression_reproduces_the_run_and_sees_a_changed_gain(
+        run_b: tuple[dict, Path], tmp_path: Path) -> None:
+    """Issue 13: the recorded /sim/state (and references) replayed into fresh controllers give
+    the commands the simulator applied, tick by tick (measured: identical, 0 N / 0 deg); a
+    UAV gain changed by 4 % shows up."""
+    from cable_transport_tools.regress import regress
+
+    _, path = run_b
+    same = regress(path, duration_s=2.0, log_dir=tmp_path / "same")
+    assert same.ok, same.describe()
+    assert same.ticks >= 200 and same.compared >= 8 * 195 and same.missing == 0
+    assert same.max_thrust_N <= 1e-6 and same.max_attitude_deg <= 1e-6, same.describe()
+    changed = regress(path, duration_s=1.0, overrides={"k2": "[150.0, 150.0, 150.0]"},
+                      log_dir=tmp_path / "changed")
+    assert not changed.ok and changed.over_tolerance > 0.9 * changed.compared, changed.describe()
+    assert changed.max_thrust_N > 1e-2
