@@ -15,11 +15,13 @@ from .integrator import (
     step,
     total_energy,
 )
+from .checks import SimInputError, check_dt
+from .params import attitude_dt_max
 from .sensors import measure
 from .state import SimConfig, SimState, StepInfo, UavInputs, sim_config_from_dict
 
 __all__ = [
     "SimConfig", "sim_config_from_dict", "SimState", "UavInputs", "StepInfo",
     "initial_state", "hover_inputs", "constrain_velocities", "static_tensions", "step", "advance", "measure",
-    "total_energy", "momentum",
+    "total_energy", "momentum", "SimInputError", "check_dt", "attitude_dt_max",
 ]

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from ..model import Team
 from . import cables as _cables
+from . import checks as _checks
 from . import dynamics as _dyn
 from . import kernel
 from .onboard import commands
@@ -44,13 +45,22 @@ _FIELDS = ("p_W", "R_WL", "v_W", "omega_W", "a_W", "R_WB", "v_uav_W", "omega_B",
            "thrust_actual", "torque_actual")
 
 
-def pack_state(state: SimState) -> Array:
-    """Flat state vector (dynamics.unpack layout). States produced by :func:`step` are views
-    of one private buffer, which is reused (read-only) instead of copied."""
+def _own_buffer(state: SimState) -> Array | None:
+    """The private read-only buffer of a state produced by :func:`step` (None otherwise)."""
     base = state.p_W.base
     if base is not None and base.ndim == 1 and not base.flags.writeable and base.shape[0] == _dyn.state_size(state.m):
         if all(getattr(state, f).base is base for f in _FIELDS[1:]):
             return base
+    return None
+
+
+def pack_state(state: SimState, base: Array | None = None) -> Array:
+    """Flat state vector (dynamics.unpack layout). States produced by :func:`step` are views
+    of one private buffer, which is reused (read-only) instead of copied (``base``: that
+    buffer when the caller already looked it up)."""
+    base = _own_buffer(state) if base is None else base
+    if base is not None:
+        return base
     return _dyn.pack(state.p_W, state.R_WL, state.v_W, state.omega_W, state.a_W, state.R_WB,
                      state.v_uav_W, state.omega_B, state.thrust_actual, state.torque_actual)
 
@@ -283,6 +293,11 @@ def advance(
 ) -> tuple[SimState, StepInfo]:
     """n_steps >= 1 steps with constant inputs; info of the last step, events summed.
 
+    Raises ConfigError("dt") when cfg.dt is not below the team's attitude-loop bound
+    (params.attitude_dt_max) and checks.SimInputError (naming the field) for malformed
+    inputs or a malformed caller-built state (NaN/inf, wrong shapes, unknown modes, R_d of a
+    mode-0 UAV, R_WL or R_WB not a proper rotation).
+
     With the compiled kernel the whole loop (onboard attitude loop, RK4, crossing search,
     post-step) runs in one call of kernel_step._advance on the flat state and the
     SimState/StepInfo are built once per call; the numpy reference runs :func:`_step_with`
@@ -290,6 +305,12 @@ def advance(
     if n_steps < 1:
         raise ValueError("n_steps must be >= 1")
     P = sim_params(team)
+    # both engines see only validated inputs (sim/checks.py): same answer, or SimInputError
+    _checks.check_dt(P, cfg)
+    _checks.check_inputs(P, inputs, ground_wrench)
+    own = _own_buffer(state)
+    if own is None:
+        _checks.check_state(P, state)
     u_g = _ground(P, ground_wrench)
     if not _use_kernel(cfg):
         n_slack = n_taut = 0
@@ -298,14 +319,15 @@ def advance(
             n_slack += info.slack_events
             n_taut += info.taut_events
         return state, replace(info, slack_events=n_slack, taut_events=n_taut)
-    return _advance_kernel(P, team, cfg, state, inputs, n_steps, u_g)
+    return _advance_kernel(P, team, cfg, state, inputs, n_steps, u_g, own)
 
 
 def _advance_kernel(P: SimParams, team: Team, cfg: SimConfig, state: SimState,
-                    inputs: UavInputs, n_steps: int, u_g: Array | None) -> tuple[SimState, StepInfo]:
+                    inputs: UavInputs, n_steps: int, u_g: Array | None,
+                    own: Array | None = None) -> tuple[SimState, StepInfo]:
     m = P.m
     taut, warm = _warm_start(state)
-    y = pack_state(state)
+    y = pack_state(state, own)
     t = state.t
     n_slack = n_taut = 0
     left = n_steps

@@ -7,6 +7,7 @@ team alive and never returns arrays of a different team; it contains only derive
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass
 
@@ -41,6 +42,66 @@ class SimParams:
     M_g: Array  # (G,6,6) imposed end-effector inertia
     D_g: Array  # (G,6) imposed damping
     grasp_L: Array  # (G,3)
+    dt_max: float = math.inf  # [s] stability bound of the onboard attitude loop (attitude_dt_max)
+
+
+def _attitude_map(dt: float, kp: float, kd: float, tau: float) -> Array:
+    """One physics step of the linearised onboard attitude loop about one body axis (the
+    closed-loop transition matrix). Paper 1, eq. (28) near hover: ``zeta = J (kp e - kd w)``,
+    so per unit inertia ``thetadd = u`` with ``u = -kp theta - kd w`` computed at the step
+    start and held (zero-order hold) over the step, as onboard.commands does; with a motor lag
+    tau > 0 the applied torque is a state, ``tau_a' = (u - tau_a) / tau``. The step is the
+    simulator's RK4 on this linear system (exact when tau = 0: a double integrator)."""
+    if tau > 0.0:
+        A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0 / tau]])
+        B = np.array([0.0, 0.0, 1.0 / tau])
+        K = np.array([kp, kd, 0.0])
+    else:
+        A = np.array([[0.0, 1.0], [0.0, 0.0]])
+        B = np.array([0.0, 1.0])
+        K = np.array([kp, kd])
+    hA = dt * A
+    I = np.eye(A.shape[0])
+    hA2 = hA @ hA
+    hA3 = hA2 @ hA
+    Phi = I + hA + hA2 / 2.0 + hA3 / 6.0 + hA3 @ hA / 24.0
+    Gam = dt * (I + hA / 2.0 + hA2 / 6.0 + hA3 / 24.0) @ B
+    return Phi - np.outer(Gam, K)
+
+
+def attitude_growth(dt: float, kp: float, kd: float, tau: float = 0.0) -> float:
+    """Spectral radius of :func:`_attitude_map`: the per-step growth of a small attitude error
+    (< 1: the sampled loop is stable)."""
+    return float(np.max(np.abs(np.linalg.eigvals(_attitude_map(dt, kp, kd, tau)))))
+
+
+def attitude_dt_max(kp: Array, kd: Array, tau: float = 0.0, ceiling: float = 0.05) -> float:
+    """Largest physics step [s] for which the sampled onboard attitude loop is stable on every
+    axis (the supremum of the stable interval starting at dt = 0), capped at ``ceiling``.
+
+    Without motor lag this is closed form: the closed-loop map of the sampled double
+    integrator has characteristic polynomial ``z^2 - (2 - kd dt - kp dt^2/2) z + (1 - kd dt +
+    kp dt^2/2)`` and Jury's conditions give ``dt < min(2 / kd, 2 kd / kp)`` (default gains
+    kp = 1600, kd = 80: 0.025 s; growth 1.56 per step at 0.03 s). With a lag the bound is
+    found numerically (scan, then bisection on the spectral radius = 1)."""
+    best = ceiling
+    for p_, d_ in zip(np.asarray(kp, float), np.asarray(kd, float)):
+        if tau <= 0.0:
+            best = min(best, 2.0 / d_, 2.0 * d_ / p_)
+            continue
+        lo, hi = 0.0, None
+        for dt in np.geomspace(1e-6, ceiling, 200):
+            if attitude_growth(dt, p_, d_, tau) >= 1.0:
+                hi = dt
+                break
+            lo = dt
+        if hi is None:
+            continue
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if attitude_growth(mid, p_, d_, tau) < 1.0 else (lo, mid)
+        best = min(best, lo)
+    return float(best)
 
 
 _CACHE: dict[int, tuple[weakref.ref, SimParams]] = {}
@@ -74,6 +135,8 @@ def sim_params(team: Team) -> SimParams:
         M_g=np.array([g.inertia for g in team.ground], dtype=float).reshape(G, 6, 6),
         D_g=np.array([g.damping for g in team.ground], dtype=float).reshape(G, 6),
         grasp_L=np.array([g.grasp_L for g in team.ground], dtype=float).reshape(G, 3),
+        dt_max=min(attitude_dt_max(team.gains.kp_att, team.gains.kd_att, float(x.motor_time_constant))
+                   for x in u),
     )
     # drop dead entries so the dict cannot grow without bound over many teams
     for k in [k for k, (r, _) in _CACHE.items() if r() is None]:

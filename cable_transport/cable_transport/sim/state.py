@@ -50,7 +50,9 @@ def _nonneg(name: str, value: Any, *, positive: bool = False) -> float:
 class SimConfig:
     """Simulator configuration (validated; a bad value raises ConfigError naming the field).
 
-    dt [s] fixed RK4 step; restitution e in [0, 1] of the slack-to-taut jerk (Newton's law along
+    dt [s] fixed RK4 step (<= 0.05 s here; step/advance also require it below the team's
+    attitude-loop stability bound, params.attitude_dt_max: 0.025 s for the default gains);
+    restitution e in [0, 1] of the slack-to-taut jerk (Newton's law along
     the cable: relative cable-elongation rate after = -e * before); baumgarte_omega [rad/s] and
     baumgarte_zeta [-]: Baumgarte stabilisation phi_dd + 2 zeta w phi_d + w^2 phi = 0 inside
     the multiplier solve (default off: with the projection on it only adds a small
@@ -95,7 +97,10 @@ class SimConfig:
         s = object.__setattr__
         s(self, "dt", _nonneg("dt", self.dt, positive=True))
         if self.dt > 0.05:
-            raise ConfigError("dt", f"must be <= 0.05 s for the attitude loop, got {self.dt}")
+            # a ceiling only: the team-dependent bound (stability of the sampled onboard
+            # attitude loop, params.attitude_dt_max, 0.025 s for the default gains) is checked
+            # when the team and the configuration meet, in integrator.advance
+            raise ConfigError("dt", f"must be <= 0.05 s, got {self.dt}")
         e = _nonneg("restitution", self.restitution)
         if e > 1.0:
             raise ConfigError("restitution", f"must be in [0, 1], got {e}")
