@@ -67,6 +67,14 @@ from cable_transport.geometry import orthonormalize, so3_exp
 Array = NDArray[np.float64]
 
 _ZERO_TOL = 1e-12  # |v|, |a| below this snap to exactly zero (hold)
+# Lower bounds of grid_dt [s]. The cost of one step() grows as 1/grid_dt (grid points per call)
+# and, with the workspace box, as 1/grid_dt^2 (each point simulates the stop tick by tick):
+# measured per 10 ms call, unloaded machine, from issue 16: box on 0.4 ms at 0.01 s, 42 ms at
+# 1e-3 and 7.2 s at 1e-4; box off 1.5 ms at 1e-3, 14 ms at 1e-4 (shared machine).
+GRID_DT_MIN = 1e-3
+GRID_DT_MIN_WORKSPACE = 5e-3
+ROTATION_TOL = 1e-6  # max |R^T R - I| accepted by initial_state (then re-orthonormalised)
+_STAMP_SLACK = 1e-9  # [s] a command stamped up to this much after the step's end is current
 
 
 class Frame(enum.IntEnum):
@@ -110,7 +118,8 @@ class FilterParams:
     [rad/s^3] x3. A scalar is broadcast to the six axes. watchdog_timeout [s] (sim time).
     workspace_min/max: (3,) [m, world] or both None (no box). grid_dt [s]: period of the
     filter's fixed internal time grid (jerk constant per grid step; commands take effect at the
-    next grid point, i.e. within grid_dt).
+    next grid point, i.e. within grid_dt); >= GRID_DT_MIN (1 ms), >= GRID_DT_MIN_WORKSPACE
+    (5 ms) with the box, whose exact stop check costs O(1/grid_dt^2) per call.
     """
 
     v_max: Tuple[float, ...] = (0.5, 0.5, 0.5, 0.35, 0.35, 0.5)
@@ -137,6 +146,11 @@ class FilterParams:
                 raise ConfigError("workspace_max", f"must be > workspace_min per axis: {lo_t} vs {hi_t}")
             object.__setattr__(self, "workspace_min", lo_t)
             object.__setattr__(self, "workspace_max", hi_t)
+        g_min = GRID_DT_MIN_WORKSPACE if lo is not None else GRID_DT_MIN
+        if self.grid_dt < g_min:
+            raise ConfigError("grid_dt", f"must be >= {g_min} s{' with the workspace box' if lo is not None else ''}"
+                                         f" (cost per call grows as 1/grid_dt"
+                                         f"{'^2' if lo is not None else ''}), got {self.grid_dt}")
 
     @property
     def has_workspace(self) -> bool:
@@ -147,8 +161,11 @@ class FilterParams:
 class VelocityCommand:
     """One pilot command.
 
-    velocity: (6,) ``[v (3) [m/s], omega (3) [rad/s]]`` in ``frame``; deadman: pilot holds the
-    enable button; stamp: sim time [s] the command was received (for the watchdog).
+    velocity: (6,) ``[v (3) [m/s], omega (3) [rad/s]]`` in ``frame``, finite; deadman: pilot
+    holds the enable button (a bool: "False" or NaN are refused, not read as held); stamp:
+    finite sim time [s] the command was received (for the watchdog; a command stamped after
+    the end of the step it is used in is treated as stale by :func:`step`, so a future stamp
+    cannot disable the watchdog). A bad field raises ConfigError naming it.
     """
 
     velocity: Array
@@ -157,12 +174,28 @@ class VelocityCommand:
     stamp: float
 
     def __post_init__(self) -> None:
-        v = np.array(self.velocity, dtype=float).reshape(-1)
+        try:
+            v = np.array(self.velocity, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ConfigError("velocity", f"not a numeric vector: {self.velocity!r}") from None
         if v.shape != (6,):
-            raise ValueError(f"velocity: expected 6 values, got {v.size}")
+            raise ConfigError("velocity", f"expected 6 values, got {v.size}")
+        if not np.all(np.isfinite(v)):
+            raise ConfigError("velocity", f"values must be finite, got {v.tolist()}")
         v.setflags(write=False)
         object.__setattr__(self, "velocity", v)
-        object.__setattr__(self, "frame", Frame(self.frame))
+        try:
+            object.__setattr__(self, "frame", Frame(self.frame))
+        except ValueError:
+            raise ConfigError("frame", f"unknown frame {self.frame!r}") from None
+        if not isinstance(self.deadman, (bool, np.bool_)):
+            raise ConfigError("deadman", f"must be a bool, got {self.deadman!r}")
+        object.__setattr__(self, "deadman", bool(self.deadman))
+        if isinstance(self.stamp, (bool, np.bool_)) or not isinstance(self.stamp, (int, float, np.number)):
+            raise ConfigError("stamp", f"must be a number [s], got {self.stamp!r}")
+        if not math.isfinite(float(self.stamp)):
+            raise ConfigError("stamp", f"must be finite, got {self.stamp!r}")
+        object.__setattr__(self, "stamp", float(self.stamp))
 
 
 @dataclass(frozen=True)
@@ -235,11 +268,28 @@ class FilterState:
 
 
 def initial_state(t: float, p_W: Array, R_WL: Array) -> FilterState:
-    """Reference at rest at pose (p_W (3,), R_WL (3, 3)) at sim time t [s] (grid starts at t)."""
-    p = np.asarray(p_W, dtype=float).reshape(3)
-    R = np.asarray(R_WL, dtype=float).reshape(3, 3)
-    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(R)) and math.isfinite(t)):
-        raise ValueError("initial time and pose must be finite")
+    """Reference at rest at pose (p_W (3,), R_WL (3, 3)) at sim time t [s] (grid starts at t).
+
+    R_WL must be a proper rotation to ROTATION_TOL (round-off is then removed); a zero matrix,
+    5 I or a reflection raise ConfigError("R_WL") instead of becoming the identity."""
+    try:
+        p = np.asarray(p_W, dtype=float).reshape(3)
+    except (TypeError, ValueError):
+        raise ConfigError("p_W", f"expected 3 numbers, got {p_W!r}") from None
+    try:
+        R = np.asarray(R_WL, dtype=float).reshape(3, 3)
+    except (TypeError, ValueError):
+        raise ConfigError("R_WL", f"expected a 3x3 matrix, got {R_WL!r}") from None
+    if not math.isfinite(float(t)):
+        raise ConfigError("t", f"must be finite, got {t!r}")
+    if not np.all(np.isfinite(p)):
+        raise ConfigError("p_W", f"must be finite, got {p.tolist()}")
+    if not np.all(np.isfinite(R)):
+        raise ConfigError("R_WL", "must be finite")
+    err = float(np.max(np.abs(R.T @ R - np.eye(3))))
+    if err > ROTATION_TOL or np.linalg.det(R) < 0.0:
+        raise ConfigError("R_WL", f"not a rotation matrix (max |R^T R - I| = {err:.3g}, "
+                                  f"det = {np.linalg.det(R):.3g})")
     R = orthonormalize(R)
     z = np.zeros(6)
     g = GridPoint(k=0, p_W=p, R_WL=R, v=z, a=z, j=z, p1=p, R1=R, v1=z, a1=z)
@@ -352,11 +402,21 @@ def _scale_to_limits(v: Array, vmax: Array) -> Tuple[Array, bool]:
     return v, False
 
 
+def _stale(params: FilterParams, cmd: Optional[VelocityCommand], t_now: float,
+           t_latest: float) -> bool:
+    """Watchdog: no command, older than watchdog_timeout at t_now, or stamped after t_latest
+    (a stamp in the future, e.g. +inf or another clock, must not keep a command alive)."""
+    return (cmd is None or not (t_now - cmd.stamp <= params.watchdog_timeout)
+            or not (cmd.stamp <= t_latest + _STAMP_SLACK))
+
+
 def effective_command(params: FilterParams, R_WL: Array,
-                      cmd: Optional[VelocityCommand], t_now: float) -> Tuple[Array, FilterStatus]:
-    """World-frame command (6,) the tracker follows at time t_now, with the safety flags."""
+                      cmd: Optional[VelocityCommand], t_now: float,
+                      t_latest: float = math.inf) -> Tuple[Array, FilterStatus]:
+    """World-frame command (6,) the tracker follows at time t_now, with the safety flags
+    (t_latest: the latest valid stamp, the end of the current step)."""
     deadman_ok = cmd is not None and bool(cmd.deadman)
-    tripped = cmd is None or not (t_now - cmd.stamp <= params.watchdog_timeout)
+    tripped = _stale(params, cmd, t_now, t_latest)
     vmax = np.asarray(params.v_max)
     if not deadman_ok or tripped:
         return np.zeros(6), FilterStatus(deadman_ok=deadman_ok, watchdog_tripped=tripped)
@@ -415,9 +475,10 @@ def _evaluate(g: GridPoint, tau: float) -> Tuple[Array, Array, Array, Array]:
     return p, _rotation_at(g.R_WL, g.v[3:], g.a[3:], g.j[3:], tau), v, a
 
 
-def _always_zero(params: FilterParams, cmd: Optional[VelocityCommand], t: float) -> bool:
-    """True if the effective command is zero at t and at every later time."""
-    return cmd is None or not cmd.deadman or not (t - cmd.stamp <= params.watchdog_timeout)
+def _always_zero(params: FilterParams, cmd: Optional[VelocityCommand], t: float,
+                 t_latest: float) -> bool:
+    """True if the effective command is zero at t and at every later time of this step."""
+    return cmd is None or not cmd.deadman or _stale(params, cmd, t, t_latest)
 
 
 def step(params: FilterParams, state: FilterState, cmd: Optional[VelocityCommand],
@@ -439,7 +500,7 @@ def step(params: FilterParams, state: FilterState, cmd: Optional[VelocityCommand
     status = state.status
     at_limit = False
     n_cross = int(math.floor((t_new - state.t0) / h + 1e-9)) - g.k
-    if n_cross > 2 and _always_zero(params, cmd, state.t0 + (g.k + 1) * h) and not np.any(g.v1) \
+    if n_cross > 2 and _always_zero(params, cmd, state.t0 + (g.k + 1) * h, t_new) and not np.any(g.v1) \
             and not np.any(g.a1) and not np.any(g.v) and not np.any(g.a):
         # at rest with a zero command from now on: jump to the last grid point
         g = dataclasses.replace(g, k=g.k + n_cross - 1)
@@ -448,7 +509,7 @@ def step(params: FilterParams, state: FilterState, cmd: Optional[VelocityCommand
         k = g.k + 1
         t_k = state.t0 + k * h
         R_k = g.R1
-        vc, flags = effective_command(params, R_k, cmd, t_k)
+        vc, flags = effective_command(params, R_k, cmd, t_k, t_new)
         g, lim = _plan_segment(params, k, np.array(g.p1), R_k, np.array(g.v1), np.array(g.a1), vc, h)
         at_limit = at_limit or lim
         holding = bool(not np.any(g.v) and not np.any(g.a) and not np.any(g.v1) and not np.any(g.a1))

@@ -202,7 +202,12 @@ def _held(buttons: Sequence[int], idx: int) -> bool:
 
 def map_joy(mapping: JoyMapping, state: JoyState, axes: Sequence[float],
             buttons: Sequence[int]) -> Tuple[JoyCommand, JoyState]:
-    """Map one *validated* Joy message (see :func:`validate_joy`) to a command and new state."""
+    """Map one Joy message to a command and new state. The message is validated here too
+    (:func:`validate_joy`): a malformed one (wrong sizes, NaN or out-of-range axes, buttons
+    not 0/1) raises ValueError with the reason instead of producing NaN velocities."""
+    reason = validate_joy(mapping, axes, buttons)
+    if reason is not None:
+        raise ValueError(f"Joy message rejected: {reason}")
     m, d = mapping, mapping.deadband
     vs = m.v_scale
     rot_mode = _held(buttons, m.button_rotation_mode)
