@@ -300,6 +300,13 @@ def _scheduling_text(sched: dict[str, str] | None) -> str:
 
 def format_table(s: dict[str, Any]) -> str:
     """Human-readable summary table."""
+    rows = table_rows(s)
+    w = max(len(r[0]) for r in rows)
+    return "\n".join(f"  {k:<{w}}  {v}" for k, v in rows)
+
+
+def table_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+    """(label, value text) rows of the summary table (also the HTML page and --compare)."""
 
     def f(v: Any, scale: float = 1.0, unit: str = "", nd: int = 3) -> str:
         if v is None or not math.isfinite(v):
@@ -327,8 +334,7 @@ def format_table(s: dict[str, Any]) -> str:
         ("rejected messages (not used)", rejected_text(s.get("rejected_messages") or {})),
     ]
     rows += [("note", n) for n in s.get("notes") or []]
-    w = max(len(r[0]) for r in rows)
-    return "\n".join(f"  {k:<{w}}  {v}" for k, v in rows)
+    return rows
 
 
 def report(path: Path, figures: bool = True, warmup_s: float = 1.0) -> dict[str, Any]:
@@ -347,20 +353,54 @@ def report(path: Path, figures: bool = True, warmup_s: float = 1.0) -> dict[str,
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="ct_report", description=__doc__.split("\n")[0])
-    ap.add_argument("mcap", type=Path, help="recorded run (.mcap)")
+    ap.add_argument("mcap", type=Path, nargs="?", help="recorded run (.mcap)")
+    ap.add_argument("--compare", nargs=2, type=Path, metavar=("A", "B"),
+                    help="two runs side by side (A.vs.B.compare.json, with --html a page)")
+    ap.add_argument("--html", action="store_true",
+                    help="also write a self-contained HTML page (RUN.html, A.vs.B.html)")
     ap.add_argument("--no-figures", action="store_true", help="summary only")
     ap.add_argument("--warmup", type=float, default=1.0, help="seconds excluded from maxima")
     args = ap.parse_args(argv)
+    if (args.mcap is None) == (args.compare is None):
+        ap.error("give one RUN.mcap, or --compare A.mcap B.mcap")
     try:
+        if args.compare:
+            return _compare_main(args)
         check_recording(args.mcap)
         try:
             s = report(args.mcap, figures=not args.no_figures, warmup_s=args.warmup)
+            if args.html:
+                from .compare import write_html
+
+                page = write_html(args.mcap, args.mcap.with_suffix(".html"), args.warmup)
         except READ_ERRORS as err:
             raise damaged(args.mcap, err) from None
     except RecordingError as err:
         print(f"ct_report: {err}", file=sys.stderr)
         return 1
     print(format_table(s))
+    if args.html:
+        print(f"  page: {page}")
+    return 0
+
+
+def _compare_main(args: argparse.Namespace) -> int:
+    from .compare import compare, format_compare, json_safe, write_compare_html
+
+    a, b = args.compare
+    for p in (a, b):
+        check_recording(p)
+    try:
+        c = compare(a, b, args.warmup)
+        stem = f"{a.with_suffix('').name}.vs.{b.with_suffix('').name}"
+        a.with_name(stem + ".compare.json").write_text(
+            json.dumps(json_safe(c), indent=2, sort_keys=True))
+        page = write_compare_html(c, a.with_name(stem + ".html")) if args.html else None
+    except READ_ERRORS as err:
+        raise damaged(f"{a} or {b}", err) from None
+    print(format_compare(c))
+    if page is not None:
+        print(f"  page: {page}")
     return 0
 
 

@@ -267,3 +267,31 @@ def test_play_a_type_that_is_not_installed_is_one_line(tmp_path, capsys) -> None
     err = capsys.readouterr().err.strip()
     assert err == ('ct_play: /thing has type their_pkg/msg/Thing, which is not installed here; '
                    '--exclude /thing plays the rest')
+
+
+# ------------------------------------------------------------------------------ --compare, --html
+def test_compare_two_runs_and_the_html_pages(runs, tmp_path, capsys) -> None:
+    import base64
+    import re
+
+    a = write_run(tmp_path / 'a.mcap', ticks=180)
+    b = write_run(tmp_path / 'b.mcap', ticks=150, ref_offset_m=0.004, anchor_offset_m=0.002)
+    assert report_main(['--compare', str(a), str(b), '--html']) == 0
+    out = capsys.readouterr().out
+    row = next(line for line in out.splitlines() if 'max payload position error' in line)
+    assert '1.30 mm' in row and '4.00 mm' in row and '+2.7 mm' in row, row
+    assert 'payload A vs B (true, same tick)' in out and '150 ticks' in out
+    doc = json.loads((tmp_path / 'a.vs.b.compare.json').read_text())
+    assert doc['trajectory_difference']['common_ticks'] == 150
+    assert doc['a']['max_pos_err_m'] == pytest.approx(0.0013, abs=1e-6)
+    page = (tmp_path / 'a.vs.b.html').read_text()
+    imgs = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
+    assert len(imgs) == 1 + 2 * 3 and all(base64.b64decode(i)[:8] == b'\x89PNG\r\n\x1a\n' for i in imgs)
+    assert 'http' not in page.replace('<!DOCTYPE html>', '')   # self-contained
+    # one run: the page next to it, with the table and its figures
+    assert report_main([str(a), '--html']) == 0
+    page = (tmp_path / 'a.html').read_text()
+    assert 'max payload position error' in page and page.count('data:image/png;base64,') == 3
+    # bad input
+    assert report_main(['--compare', str(a), str(runs['junk'])]) == 1
+    assert 'not an MCAP file' in capsys.readouterr().err
