@@ -223,22 +223,23 @@ def violent_run(engine: str, e: float, n_steps: int, seed: int = 7):
     n_over = 0
     ns = nt = 0
     taut0 = int(np.sum(s.taut))
+    stats = {"force_err": 0.0, "impulse_without_contact": 0}
     for k in range(n_steps // 20):
         u = sim.UavInputs.torque_mode(rng.uniform(0.0, 1.0, m) * tmax,
                                       rng.uniform(-1.0, 1.0, (m, 3)) * qmax)
-        s, info = sim.advance(team, cfg, s, u, 1)
-        for _ in range(19):
+        for _ in range(20):
+            s1, info = sim.advance(team, cfg, s, u, 1)
             phi_max = max(phi_max, float(info.residual.max()))
             n_over += int(info.residual.max() > 1e-9)
             ns += info.slack_events
             nt += info.taut_events
-            s, info = sim.advance(team, cfg, s, u, 1)
-        phi_max = max(phi_max, float(info.residual.max()))
-        n_over += int(info.residual.max() > 1e-9)
-        ns += info.slack_events
-        nt += info.taut_events
+            F = cable_force_from_momentum(team, s, s1, cfg.dt)
+            stats["force_err"] = max(stats["force_err"], float(np.abs(info.tension - F).max()))
+            if info.taut_events == 0 and info.impulse.max() > 1e-4:
+                stats["impulse_without_contact"] += 1
+            s = s1
         assert np.all(np.isfinite(s.p_W))
-    return s, phi_max, n_over, ns, nt, taut0
+    return s, phi_max, n_over, ns, nt, taut0, stats
 
 
 @pytest.mark.parametrize("e", [0.0, 0.5])
@@ -246,8 +247,12 @@ def test_violent_inputs_never_overstretch(e):
     """Finding 3: overshoot up to 3.9 mm (e = 0.5) / 1.2 mm (e = 0); 1,175 of 5,000 steps ended
     with a cable more than 1e-9 m too long."""
     engine = ENGINES[-1]
-    s, phi_max, n_over, ns, nt, taut0 = violent_run(engine, e, 5000)
+    s, phi_max, n_over, ns, nt, taut0, stats = violent_run(engine, e, 5000)
     assert n_over == 0 and phi_max <= 1e-9, (n_over, phi_max)
+    # reported = delivered (momentum estimate; UAVs spin at up to ~50 rad/s: its own error
+    # is a few 10 mN), and impulses only where a cable reached its length
+    assert stats["force_err"] < 0.15, stats
+    assert stats["impulse_without_contact"] == 0, stats
     # every slack->taut transition counted as a taut event, every taut->slack as a slack event
     assert nt - ns == int(np.sum(s.taut)) - taut0
 
@@ -260,7 +265,7 @@ def test_violent_inputs_engines_agree():
     b = violent_run("on", 0.5, 300)
     np.testing.assert_allclose(a[0].p_W, b[0].p_W, atol=1e-8)
     np.testing.assert_allclose(a[0].a_W, b[0].a_W, atol=1e-8)
-    assert a[3:] == b[3:]
+    assert a[3:6] == b[3:6]
 
 
 @pytest.mark.parametrize("engine", ENGINES)
