@@ -189,8 +189,9 @@ def test_thrust_loss_reports_delivered_force_every_step(engine, e):
 @pytest.mark.parametrize("engine", ENGINES)
 def test_team_dropped_on_its_cables_settles(engine):
     """8 cables, all slack, the payload 5 mm above its hanging pose, open-loop hover inputs,
-    e = 0.3: the simultaneous contacts settle (before the fix: top and bottom cables
-    alternated every step, ~22 events per step, forever)."""
+    e = 0.3: the simultaneous contacts settle (before the fix, after 1 s: every cable flagged
+    slack and jerked every step, 8 impulses per step, 0 N reported, 7512 taut events and 0
+    slack events)."""
     team = default_team()
     s0 = sim.initial_state(team)
     u = sim.hover_inputs(team, s0)
