@@ -182,9 +182,12 @@ def step(
     """Advance one physics step of cfg.dt (see module docstring).
 
     ground_wrench (G,6): u_g of paper 2, eq. (1), [force_W, torque_W] at each grasp point.
-    A slack cable that reaches its length inside the step is located (linear + secant
-    estimate of the crossing time), the step is split there, the jerk is applied at the
-    contact configuration and the rest of the step is integrated with the new taut set.
+    A slack cable that reaches its length inside the step is located (quadratic estimate of
+    the crossing time from phi, phid at the segment start and phi at its end, one
+    refinement: :func:`crossing_fraction`), the step is split there, the jerk is applied at
+    the contact configuration and the rest of the step is integrated with the new taut set.
+    (Paper 1 models taut cables, Sec. III: J_R of eq. (12) is the constraint Jacobian of the
+    taut set; the unilateral slack/taut handling is the simulator's.)
     A slack cable resting on its length joins the taut set; contacts slower than the settling
     speed are inelastic (cables.post_step). Reported tension = force delivered over the step,
     impulses included (StepInfo.tension).
