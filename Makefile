@@ -37,9 +37,9 @@ COLCON_SRCS = $(shell find $(MSGS_PKG) $(PY_PKGS) -type f \
 COLCON_EXES := sim_node/sim_node \
                controller_node/task_space_controller controller_node/tension_distributor \
                controller_node/anchor_reference controller_node/uav_controller \
-               controller_node/controller_container \
+               controller_node/controller_container controller_node/ground_controller \
                teleop_node/teleop_node teleop_node/teleop_keyboard teleop_node/joy_player \
-               teleop_node/joy_reader \
+               teleop_node/joy_reader teleop_node/plan_follower \
                cable_transport_tools/ct_record cable_transport_tools/ct_repair \
                cable_transport_tools/ct_report cable_transport_tools/ct_demo \
                cable_transport_tools/ct_plan \

@@ -29,6 +29,7 @@ setup(
             'anchor_reference = controller_node.anchor_reference_node:main',
             'uav_controller = controller_node.uav_controller_node:main',
             'controller_container = controller_node.container:main',
+            'ground_controller = controller_node.ground_controller_node:main',
         ],
     },
 )

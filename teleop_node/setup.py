@@ -28,6 +28,7 @@ setup(
             'teleop_keyboard = teleop_node.keyboard:main',
             'joy_player = teleop_node.joy_player:main',
             'joy_reader = teleop_node.joy_reader:main',
+            'plan_follower = teleop_node.plan_follower:main',
         ],
     },
 )

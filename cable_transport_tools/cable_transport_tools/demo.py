@@ -50,11 +50,12 @@ SIM_NICE_REALTIME = -10
 READY_TIMEOUT_S = 60.0  # [s, wall] longest wait for the controllers before sim_node starts
 
 
-def _controller_topics(sc: Scenario) -> list[str]:
+def _controller_topics(sc: Scenario, num_ground: int = 0) -> list[str]:
     """What the controllers publish every tick: sim_node starts once all of these have a
     publisher (in a fresh clone the distributor compiled its solver for 6.3 s inside the
     first tick, and the simulator's lockstep timed out 12 times)."""
-    return ["/task_space/command", "/tensions", *(f"/uav{i}/command" for i in range(sc.num_uavs))]
+    return ["/task_space/command", "/tensions", *(f"/uav{i}/command" for i in range(sc.num_uavs)),
+            *(f"/ground{j}/command" for j in range(num_ground))]
 
 
 def _schedule(name: str, pid: int, realtime: bool) -> str:
@@ -147,7 +148,14 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     mcap_path = runs_dir / f"{stamp}-{sc.name}.mcap"
     env = _env(domain_id, env_overrides)
-    commands = node_commands(sc, composed=composed, duration_s=duration, mode=mode)
+    log_dir = runs_dir / "logs" / mcap_path.stem
+    log_dir.mkdir(parents=True, exist_ok=True)
+    hetero = None
+    if sc.plan is not None:  # paper 2: plan first (about a second), then fly and drive it
+        from .hetero_run import prepare
+
+        hetero = prepare(sc, log_dir, quiet)
+    commands = node_commands(sc, composed=composed, duration_s=duration, mode=mode, hetero=hetero)
     meta = {
         "scenario": sc.name, "description": sc.description, "mode": mode or sc.mode,
         "control_rate_hz": sc.control_rate_hz, "duration_s": duration, "composed": composed,
@@ -155,9 +163,10 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         "scenario_file": str(sc.source), "params": sc.params,
         "command_lines": {name: " ".join(argv) for name, argv in commands},
     }
+    if hetero is not None:
+        meta["plan_file"] = str(hetero.plan_file)
+        meta["team_config"] = str(hetero.team_config)
     timeout = wall_timeout_s if wall_timeout_s is not None else 120.0 + 10.0 * duration
-    log_dir = runs_dir / "logs" / mcap_path.stem
-    log_dir.mkdir(parents=True, exist_ok=True)
     meta_file = log_dir / "metadata.json"
     meta_file.write_text(json.dumps(meta, indent=1))
     rec_params: dict = {"output": str(mcap_path), "metadata_file": str(meta_file)}
@@ -179,7 +188,8 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                 if name == "sim_node":
                     # the first tick once the controllers publish (the distributor warms up
                     # its solver first) and the graph has had time to discover itself
-                    missing = progress.wait_for_publishers(_controller_topics(sc), 1.5, READY_TIMEOUT_S)
+                    missing = progress.wait_for_publishers(
+                        _controller_topics(sc, hetero.num_ground if hetero else 0), 1.5, READY_TIMEOUT_S)
                     if missing and not quiet:
                         print(f"  {sc.name}: no publisher of {', '.join(missing)} after "
                               f"{READY_TIMEOUT_S:.0f} s; starting the simulator anyway", flush=True)
@@ -219,6 +229,10 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     if not mcap_path.is_file():
         raise RuntimeError(f"run {sc.name}: no recording was written ({status}); logs in {log_dir}")
     summary = report(mcap_path, figures=figures)
+    if hetero is not None:
+        from .hetero_run import hetero_summary
+
+        summary.update(hetero_summary(mcap_path, hetero))
     summary["status"] = status
     # what each process was given ("nice:-10"; "" = the default policy)
     summary["scheduling"] = scheduling

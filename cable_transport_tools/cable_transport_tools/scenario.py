@@ -14,6 +14,17 @@ Scenario files live in ``ros_ws/config/scenarios/<name>.yaml`` (installed to
     params:                        # per-executable ROS parameters (override the YAMLs)
       sim_node: {...}
       tension_distributor: {solver: fast}
+    plan:                          # paper 2 (UAVs + ground robots): plan first, then fly it
+      problem: case1               # ct_plan's case1 | case2 | a problem YAML
+      grid: [609, 81]              # optional overrides of the problem
+      phiddot_max: 1.0
+    team_config: ...               # with plan: the simulator-schema team (its initial state is
+                                   # replaced by the plan's start)
+
+With ``plan``, ct_demo plans (cable_transport_tools.hetero_run), and the graph runs
+plan_follower instead of teleop_node, the tension distributor in hetero mode, anchor_reference
+with the planned formation, one ground_controller per ground robot, and sim_node with
+ground_lockstep.
 """
 
 from __future__ import annotations
@@ -31,7 +42,7 @@ from .procs import executable, ros_args
 
 CONTROLLER_EXES = ("task_space_controller", "tension_distributor", "anchor_reference")
 _KEYS = {"name", "description", "duration_s", "control_rate_hz", "mode", "joy_script",
-         "params", "num_uavs", "team_config"}
+         "params", "num_uavs", "team_config", "plan"}
 
 
 def config_dir() -> Path:
@@ -66,6 +77,18 @@ class Scenario:
     num_uavs: int = 8
     team_config: str = ""
     source: Path | None = None
+    plan: Mapping[str, Any] | None = None
+
+
+@dataclass(frozen=True)
+class HeteroFiles:
+    """What a planned (paper 2) run needs: the plan file, the team file at the plan's start,
+    the allocation weights [gamma_1, gamma_2] and the number of ground robots."""
+
+    plan_file: Path
+    team_config: Path
+    weights: tuple[float, float]
+    num_ground: int
 
 
 def list_scenarios(cfg: Path | None = None) -> list[str]:
@@ -103,7 +126,14 @@ def load_scenario(name_or_path: str, cfg: Path | None = None) -> Scenario:
     if not isinstance(params, dict) or not all(isinstance(v, dict) for v in params.values()):
         raise ConfigError("scenario.params", "must map executable names to parameter mappings")
     script = d.get("joy_script")
+    plan = d.get("plan")
+    if plan is not None and (not isinstance(plan, dict) or "problem" not in plan
+                             or set(plan) - {"problem", "grid", "phiddot_max"}):
+        raise ConfigError("scenario.plan", "must be a mapping with problem (and optional grid, phiddot_max)")
+    if plan is not None and script:
+        raise ConfigError("scenario.joy_script", "a planned scenario has no pilot")
     return Scenario(
+        plan=plan,
         name=str(d["name"]),
         description=str(d.get("description", "")),
         duration_s=duration,
@@ -115,6 +145,12 @@ def load_scenario(name_or_path: str, cfg: Path | None = None) -> Scenario:
         team_config=str(d.get("team_config", "") or ""),
         source=path,
     )
+
+
+HETERO_PARAMS = {  # per executable, in planned (paper 2) runs; the scenario's params override
+    "anchor_reference": {"formation_source": "planned"},
+    "sim_node": {"ground_lockstep": True},
+}
 
 
 def _files(cfg: Path, *names: str) -> list[Path]:
@@ -130,12 +166,19 @@ REALTIME_UAV_GAINS: dict[str, Any] = {"k1": [12.0, 12.0, 12.0], "k2": [36.0, 36.
 
 
 def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | None = None,
-                  mode: str | None = None, cfg: Path | None = None) -> list[tuple[str, list[str]]]:
+                  mode: str | None = None, cfg: Path | None = None,
+                  hetero: HeteroFiles | None = None) -> list[tuple[str, list[str]]]:
     """(name, argv) of every node process of the scenario, in start order (sim last)."""
     cfg = cfg or config_dir()
     common: dict[str, Any] = {}
     realtime = (mode or sc.mode) == "realtime"
-    if sc.team_config:
+    if sc.plan is not None and hetero is None:
+        raise ConfigError("scenario.plan", "a planned scenario needs its plan: run it with ct_demo")
+    if sc.plan is not None and composed:
+        raise ConfigError("composed", "planned (hetero) scenarios run every node as its own process")
+    if hetero is not None:
+        common["team_config"] = str(hetero.team_config)
+    elif sc.team_config:
         team = Path(sc.team_config)
         common["team_config"] = str(team if team.is_absolute() else cfg / team)
 
@@ -146,7 +189,12 @@ def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | N
             rt = dict(REALTIME_PARAMS)
             if exe in ("uav_controller", "controller_container"):
                 rt.update(REALTIME_UAV_GAINS)
-        p = {**common, **rt, **(extra or {}), **sc.params.get(exe, {})}
+        het = HETERO_PARAMS.get(exe, {}) if hetero is not None else {}
+        if hetero is not None and exe == "tension_distributor":
+            het = {"allocation": "hetero", "hetero_weights": list(hetero.weights)}
+        if hetero is not None and exe == "anchor_reference":
+            het = {**het, "plan_file": str(hetero.plan_file)}
+        p = {**common, **rt, **het, **(extra or {}), **sc.params.get(exe, {})}
         return [executable(exe), *ros_args(p, files, remaps=remaps)]
 
     out: list[tuple[str, list[str]]] = []
@@ -160,10 +208,18 @@ def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | N
             # node /uav{i}/uav_controller, as in the README, Docker and controller_container
             out.append((f"uav_controller_{i}",
                         args("uav_controller", ctl, {"uav_id": i}, remaps={"__ns": f"/uav{i}"})))
+        for j in range(hetero.num_ground if hetero is not None else 0):
+            out.append((f"ground_controller_{j}",
+                        args("ground_controller", ctl, {"robot_id": j}, remaps={"__ns": f"/ground{j}"})))
     # control_rate_hz: PayloadReference.tick is then the simulator tick (GRAPH_CONTRACT.md)
-    out.append(("teleop_node", args("teleop_node", _files(cfg, "teleop.yaml"),
-                                    {"use_sim_time": True,
-                                     "control_rate_hz": float(sc.control_rate_hz)})))
+    if hetero is not None:
+        out.append(("plan_follower", args("plan_follower", [], {
+            "use_sim_time": True, "control_rate_hz": float(sc.control_rate_hz),
+            "plan_file": str(hetero.plan_file)})))
+    else:
+        out.append(("teleop_node", args("teleop_node", _files(cfg, "teleop.yaml"),
+                                        {"use_sim_time": True,
+                                         "control_rate_hz": float(sc.control_rate_hz)})))
     if sc.joy_script is not None:
         out.append(("joy_player", args("joy_player", [], {"use_sim_time": True,
                                                            "script": str(sc.joy_script)})))

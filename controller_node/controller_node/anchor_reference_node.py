@@ -11,6 +11,11 @@ controller needs exactly one message per tick (one SystemState decode here inste
 
 Initial formation (``initial_formation``): ``measured`` = cable directions of the first
 /sim/state seen, ``team`` = team.initial.n_W.
+Planned formation (``formation_source:=planned``, paper 2): the cable directions are
+``n_i = R_d c^o_i(phi)`` of eq. (34) with phi, phidot, phiddot of the plan at the tick's stamp:
+from ``plan_file`` when given (exact, whatever plan_follower's timing), else the latest
+/formation/planned (plan_follower) extrapolated to the stamp (second order, like the
+reference); until the first one arrives the formation is held rigid with the payload.
 The applied alpha follows the commanded one at most ``alpha_rate_max`` [rad/s^2] (a ramp, with
 its derivative fed into (29)'s second derivative), so a shrink/bloom button press moves the
 anchors with continuous velocity instead of a velocity step; it is 0 outside SHRINK_BLOOM.
@@ -28,7 +33,9 @@ from cable_transport.kinematics import (FormationState, InternalMotionMode, anch
                                         formation_step, internal_motion)
 from cable_transport_msgs.msg import AnchorReference, AnchorReferenceArray, InternalMotion
 from cable_transport_msgs.msg import PayloadReference as PayloadReferenceMsg
-from cable_transport_msgs.msg import SystemState, TensionVector
+from cable_transport_msgs.msg import PlannedFormation, SystemState, TensionVector
+from cable_transport.hetero.execute import load_plan_file
+from cable_transport.planning.formation import directions_world
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
@@ -39,7 +46,7 @@ from . import conversions as cv
 from .params import (ANCHOR_FIXED_SPECS, MODES, anchor_reference_specs,
                      anchor_settable_specs)
 from .common import (subscription_qos, QOS_CONTROL, QOS_LATCHED, TOPIC_ANCHOR_ARRAY,
-                     TOPIC_INTERNAL_MOTION, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TENSIONS,
+                     TOPIC_INTERNAL_MOTION, TOPIC_PLANNED_FORMATION, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TENSIONS,
                      NodeHealth, ParamSpec, ReferenceTracker, TickJoin, declare_params,
                      diagnostics_spec, load_team_param, node_help, on_set_validator, run_node,
                      topic_anchor_reference)
@@ -82,6 +89,14 @@ class AnchorReferenceNode(Node):
         fast_subscription(self, PayloadReferenceMsg, TOPIC_REFERENCE, self._on_reference, sub_qos,
                           self.health.reject_undecodable)
         self.create_subscription(InternalMotion, TOPIC_INTERNAL_MOTION, self._on_internal_motion, QOS_LATCHED)
+        self._planned: Optional[tuple[float, float, float, float, np.ndarray]] = None  # t, phi, phid, phidd, theta
+        self._plan = None
+        if p['formation_source'] == 'planned' and p['plan_file']:
+            self._plan = load_plan_file(str(p['plan_file']))
+            self._planned = (0.0, 0.0, 0.0, 0.0, self._plan.theta)
+        elif p['formation_source'] == 'planned':
+            fast_subscription(self, PlannedFormation, TOPIC_PLANNED_FORMATION, self._on_planned, sub_qos,
+                              self.health.reject_undecodable)
         fast_subscription(self, SystemState, TOPIC_STATE, self._on_state, sub_qos,
                           self.health.reject_undecodable)
 
@@ -131,6 +146,25 @@ class AnchorReferenceNode(Node):
             return
         self._refs.update(cv.payload_reference_from_msg(msg), cv.stamp_to_s(msg.header.stamp))
 
+    def _on_planned(self, msg: PlannedFormation) -> None:
+        if not cv.is_finite_msg(msg) or len(msg.theta) != self.team.m:
+            self.health.reject('nonfinite' if not cv.is_finite_msg(msg) else 'invalid',
+                               f'{TOPIC_PLANNED_FORMATION} (theta needs {self.team.m} values)')
+            return
+        self._planned = (cv.stamp_to_s(msg.header.stamp), float(msg.phi), float(msg.phidot), float(msg.phiddot),
+                         np.array(msg.theta, dtype=float))
+
+    def _planned_directions(self, t: float, ref: PayloadReference) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """n, ndot, nddot (m, 3) of eq. (34) at t from the latest planned formation."""
+        if self._plan is not None:
+            f = self._plan.formation(t)
+            return directions_world(f.phi, f.phidot, f.phiddot, self._plan.theta, ref.R_WL, ref.omega_W,
+                                    ref.omegadot_W)
+        t_f, phi, phid, phidd, theta = self._planned
+        dt = t - t_f
+        return directions_world(phi + phid * dt + 0.5 * phidd * dt * dt, phid + phidd * dt, phidd, theta,
+                                ref.R_WL, ref.omega_W, ref.omegadot_W)
+
     def _on_tensions(self, msg: TensionVector) -> None:
         self.health.counters.received += 1
         m = self.team.m
@@ -158,6 +192,10 @@ class AnchorReferenceNode(Node):
         self._t_prev = t
         target = self.alpha_cmd if self.mode == InternalMotionMode.SHRINK_BLOOM else 0.0
         alpha_dot = 0.0
+        if self._planned is not None:
+            n, ndot, nddot = self._planned_directions(t, ref)
+            self.formation = FormationState(n)
+            return self._anchor_msgs(msg, geo, ref, n, ndot, nddot)
         if dt > 0.0:
             alpha_dot = float(np.clip((target - self.alpha) / dt, -self._alpha_rate, self._alpha_rate))
             self.formation = formation_step(self.formation, self.mode, self.alpha, ref.omega_W, ref.omegadot_W, dt,
@@ -169,6 +207,12 @@ class AnchorReferenceNode(Node):
         n = self.formation.n_W
         ndot, nddot = internal_motion(self.mode, n, self.alpha, ref.omega_W, ref.omegadot_W,
                                       alpha_dot if ramping else 0.0)
+        return self._anchor_msgs(msg, geo, ref, n, ndot, nddot)
+
+    def _anchor_msgs(self, msg: SystemState, geo: cv.CableGeometry, ref: PayloadReference, n: np.ndarray,
+                     ndot: np.ndarray, nddot: np.ndarray) -> list[Any]:
+        """Prop. 1's anchor kinematics for the formation (n, ndot, nddot) -> the m references."""
+        m = self.team.m
         a, adot, addot = anchor_kinematics(
             ref.p_W, ref.R_WL, np.concatenate([ref.v_W, ref.omega_W]), np.concatenate([ref.a_W, ref.omegadot_W]),
             self.team.payload.attachments_L, self.team.cable_lengths, n, ndot, nddot)

@@ -64,6 +64,16 @@ TOPIC_INTERNAL_MOTION = '/internal_motion'
 TOPIC_TASK_SPACE = '/task_space/command'
 TOPIC_TENSIONS = '/tensions'
 TOPIC_ANCHOR_ARRAY = '/anchor_references'  # all per-UAV anchor references of a tick (recording)
+TOPIC_PLANNED_FORMATION = '/formation/planned'  # paper 2, eq. (34): plan_follower -> anchor_reference
+
+
+def topic_ground_setpoint(j: int) -> str:
+    """The grasp wrench h_g,d ground robot j must exert (tension_distributor in hetero mode)."""
+    return f'/ground{j}/wrench_setpoint'
+
+
+def topic_ground_command(j: int) -> str:
+    return f'/ground{j}/command'
 
 
 def topic_anchor_reference(i: int) -> str:

@@ -42,6 +42,11 @@ def tension_specs(team: Team) -> list[ParamSpec]:
         ParamSpec('state_timeout_s', 1.0,
                   'no task-space command for this long [s, wall] -> WARN + timeout count (0 = off)',
                   range=(0.0, 1e6)),
+        ParamSpec('allocation', 'cables', "'cables': paper 1's distribution (24)-(26); 'hetero': paper 2's "
+                  'load split (33) between the cables and the ground robots, which also publishes '
+                  '/ground{j}/wrench_setpoint', choices=('cables', 'hetero'), read_only=True),
+        ParamSpec('hetero_weights', [0.9, 0.1], "[gamma_1, gamma_2] of paper 2's (29) in hetero mode",
+                  range=(0.0, 1e6), length=2, read_only=True),
     ]
 
 
@@ -59,6 +64,12 @@ def anchor_settable_specs() -> list[ParamSpec]:
 
 ANCHOR_FIXED_SPECS = [
     ParamSpec('initial_formation', 'measured', 'initial N_d', choices=('measured', 'team'), read_only=True),
+    ParamSpec('formation_source', 'internal_motion', 'cable directions from the internal-motion modes '
+              '(paper 1) or from /formation/planned (paper 2, eq. (34); plan_follower)',
+              choices=('internal_motion', 'planned'), read_only=True),
+    ParamSpec('plan_file', '', 'with formation_source planned: evaluate the plan (.plan.json) at each '
+              "tick's stamp instead of extrapolating /formation/planned (deterministic whatever "
+              "plan_follower's timing; '' = use the topic)", read_only=True),
     ParamSpec('publish_array', True, 'also publish all references as one AnchorReferenceArray on '
               f'{TOPIC_ANCHOR_ARRAY} (what the demo records instead of the m topics)', read_only=True),
 ]

@@ -8,6 +8,10 @@ published distribution (fast | clarabel | pinv); the pinv baseline (lambda = 0 i
 always computed too and published in ``tension_baseline``. Infeasibility or a solver failure
 is a status in the message (INFEASIBLE_CLOSEST, DEGENERATE, FAILED; BOUNDS_VIOLATED with
 ``solver:=pinv``), never a crash.
+``allocation:=hetero`` (paper 2, a team with ground robots): the load split (33) between the
+cables and the ground robots for the same wrench (:mod:`.hetero`); ``/tensions`` carries the
+cable tensions (``tension_baseline``: the same QP without the tension bounds) and
+``/ground{j}/wrench_setpoint`` (GroundCommand, tick k) the grasp wrench h_g,d of robot j.
 Stale behaviour: a command older than the last one served (tick order) is dropped and counted
 (``dropped_stale_ticks``); no command for ``state_timeout_s`` (wall) -> WARN + timeout count.
 """
@@ -21,17 +25,18 @@ from cable_transport.control.tension import (TensionResult, TensionStatus, distr
                                              distribute_fast)
 from cable_transport.control.tick import pinv_baseline  # Cholesky fast path, lstsq fallback
 from cable_transport.kinematics import attachment_vectors_W, wrench_matrix
-from cable_transport_msgs.msg import TaskSpaceCommand, TensionVector
+from cable_transport_msgs.msg import GroundCommand, TaskSpaceCommand, TensionVector
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
 
 from . import conversions as cv
+from .hetero import HeteroAllocator, ground_command
 from .params import SOLVERS, tension_specs
 from .common import (subscription_qos, QOS_CONTROL, TOPIC_TASK_SPACE, TOPIC_TENSIONS, NodeHealth,
                      ParamSpec, WallWatchdog, declare_params, diagnostics_spec, load_team_param,
-                     node_help, on_set_validator, run_node)
+                     node_help, on_set_validator, run_node, topic_ground_setpoint)
 
 
 
@@ -54,8 +59,12 @@ class TensionDistributorNode(Node):
         self.health.checks.append(self._check_state_timeout)
         self._last_tick: Optional[int] = None
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
+        self._hetero = (HeteroAllocator(self.team, list(p['hetero_weights'])) if p['allocation'] == 'hetero'
+                        else None)
         self._warm_up()  # before the publisher exists: run_scenario waits for it
         self._pub = fast_publisher(self, TensionVector, TOPIC_TENSIONS, QOS_CONTROL)
+        self._ground_pubs = ([fast_publisher(self, GroundCommand, topic_ground_setpoint(j), QOS_CONTROL)
+                              for j in range(len(self.team.ground))] if self._hetero else [])
         sub_qos = subscription_qos(self)
         fast_subscription(self, TaskSpaceCommand, TOPIC_TASK_SPACE, self._on_wrench, sub_qos,
                           self.health.reject_undecodable)
@@ -109,6 +118,10 @@ class TensionDistributorNode(Node):
         the numba kernels from their cache or, in a fresh clone, compiles them, which took
         6.3 s inside the first tick and cost 12 lockstep timeouts."""
         team, axes = self.team, list(self.team.task_axes)
+        if self._hetero is not None:
+            self._hetero.split(team.initial.R_WL, team.initial.n_W,
+                               np.array([0.0, 0.0, team.payload.mass * team.gravity, 0.0, 0.0, 0.0]))
+            return
         b_W = attachment_vectors_W(team.initial.R_WL, team.payload.attachments_L)
         W = np.asarray(wrench_matrix(team.initial.n_W, b_W))[axes, :]
         f = np.zeros(6)
@@ -126,7 +139,33 @@ class TensionDistributorNode(Node):
             return distribute_clarabel(W, f, self._t_min, self._t_max)
         return pinv_baseline(W, f, self._t_min, self._t_max)
 
+    def _on_tick_hetero(self, cmd: TaskSpaceCommand) -> None:
+        geo = cv.geometry_from_task_space_command(self.team, cmd)
+        R = cv.rot_from_quat_msg(cmd.payload_orientation)
+        t0 = time.perf_counter()
+        sp = self._hetero.split(R, geo.n_W, cv.wrench_from_msg(cmd.wrench))
+        solve_us = 1e6 * (time.perf_counter() - t0)
+        self._last_status = TensionStatus.OPTIMAL if sp.ok else TensionStatus.FAILED
+        if not sp.ok:
+            self.health.counters.extra['status_not_optimal'] += 1
+            self.health.log_throttled('status', 'hetero load split failed: tension midpoints published')
+        self.health.counters.extra['last_solve_time_us'] = round(solve_us, 1)
+        tn = cv.Tensions(t=sp.t, baseline=sp.t_free, t_min=self._t_min, t_max=self._t_max,
+                         status=int(self._last_status), wrench_residual=sp.residual, solver='hetero',
+                         solve_time_us=solve_us, n_W=geo.n_W)
+        out = cv.tension_vector_msg(tn, cv.copy_header(cmd.header), cmd.tick)
+        if not cv.is_finite_msg(out):
+            self.health.reject('invalid', 'computed tensions (non-finite geometry)')
+            return
+        self._pub.publish(out)
+        for j, pub in enumerate(self._ground_pubs):
+            pub.publish(ground_command(j, sp.h_g[j], cv.copy_header(cmd.header), cmd.tick))
+        self.health.counters.published += 1
+
     def _on_tick(self, cmd: TaskSpaceCommand) -> None:
+        if self._hetero is not None:
+            self._on_tick_hetero(cmd)
+            return
         geo = cv.geometry_from_task_space_command(self.team, cmd)
         axes = list(self.team.task_axes)
         f_d = cv.wrench_from_msg(cmd.wrench)[axes]

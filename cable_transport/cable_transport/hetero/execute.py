@@ -117,6 +117,24 @@ class PlanFollower:
         return np.array([np.interp(t, self.t, self.tensions[:, i]) for i in range(self.tensions.shape[1])])
 
 
+def load_plan_file(path: str) -> PlanFollower:
+    """The follower of a ``.plan.json`` file; ConfigError naming ``plan_file`` otherwise."""
+    import json
+    from pathlib import Path
+
+    if not path:
+        raise ConfigError("plan_file", "missing: give the path of a .plan.json (ct_plan writes <name>.plan.json)")
+    try:
+        doc = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise ConfigError("plan_file", f"{path}: file not found") from None
+    except (OSError, ValueError) as exc:
+        raise ConfigError("plan_file", f"{path}: not a plan file ({exc})") from None
+    if not isinstance(doc, dict):
+        raise ConfigError("plan_file", f"{path}: not a plan file (a JSON object is expected)")
+    return PlanFollower(doc)
+
+
 def planned_anchors(team: Team, theta: Array, ref: PayloadReference, f: FormationSample
                     ) -> tuple[Array, Array, Array, Array, Array]:
     """Anchors a, adot, addot and cable directions n, ndot (each (m, 3), world) of the planned
