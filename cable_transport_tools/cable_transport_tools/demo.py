@@ -282,6 +282,13 @@ def main(argv: list[str] | None = None) -> int:
         print("\nct_demo: interrupted; all processes stopped", file=sys.stderr)
         return 130
     print(format_table(s))
+    if "max_phi_err_rad" in s:  # a planned (paper 2) run
+        print(f"  {'executed phi vs plan (max)':38s}  {s['max_phi_err_rad']:.4f} rad")
+        print(f"  {'ground robots: max grasp force':38s}  {s['ground_wrench_max_N']:.2f} N")
+        print(f"  {'UAV share of the vertical load':38s}  {100 * s['uav_load_share']:.2f} % "
+              f"(planned {100 * s['uav_load_share_planned']:.2f} %)")
+        print(f"  {'true cable tensions [min, max]':38s}  [{s['cable_tension_true_min_N']:.2f}, "
+              f"{s['cable_tension_true_max_N']:.2f}] N (bounds {s['tension_bounds_N']})")
     print(f"  recording: {args.runs_dir / s['file']}")
     for f in s.get("figures", []):
         print(f"  figure: {args.runs_dir / f}")
