@@ -232,7 +232,8 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     if hetero is not None:
         from .hetero_run import hetero_summary
 
-        summary.update(hetero_summary(mcap_path, hetero))
+        summary.update(hetero_summary(mcap_path, hetero, figures=figures))
+        summary["figures"] = [*summary.get("figures", []), *summary.pop("hetero_figures", [])]
     summary["status"] = status
     # what each process was given ("nice:-10"; "" = the default policy)
     summary["scheduling"] = scheduling

@@ -83,13 +83,14 @@ def _stamp(h: Any) -> float:
     return float(h.stamp.sec) + 1e-9 * float(h.stamp.nanosec)
 
 
-def hetero_summary(mcap: Path, files: HeteroFiles) -> dict[str, Any]:
-    """Figures of a planned run from its recording (``/sim/state_true``) and its plan file."""
+def hetero_summary(mcap: Path, files: HeteroFiles, figures: bool = False) -> dict[str, Any]:
+    """Figures of a planned run from its recording (``/sim/state_true``) and its plan file;
+    with ``figures``, ``<run>.hetero.png`` (phi planned vs executed, grasp forces, tensions)."""
     doc = json.loads(Path(files.plan_file).read_text())
     follower = PlanFollower(doc)
     team = load_team(files.team_config)
     b_L = team.payload.attachments_L
-    t, phi_err, share, hg_max, tens = [], [], [], 0.0, []
+    t, phi_err, share, hg_max, tens, phis, hgs = [], [], [], 0.0, [], [], []
     for _topic, _ns, msg in read_messages(mcap, "/sim/state_true"):
         q = msg.payload.pose.orientation
         R = quat_to_rot(np.array([q.w, q.x, q.y, q.z]))
@@ -103,10 +104,12 @@ def hetero_summary(mcap: Path, files: HeteroFiles) -> dict[str, Any]:
         phi_exec = float(np.mean(np.arccos(np.clip(n @ R[:, 2], -1.0, 1.0))))
         t.append(ts)
         phi_err.append(abs(phi_exec - follower.formation(ts).phi))
+        phis.append((phi_exec, follower.formation(ts).phi))
         tc = np.asarray(msg.cable_tension, dtype=float)
         tens.append(tc)
         hg = np.array([[w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
                        for w in msg.ground_wrench]).reshape(-1, 6)
+        hgs.append(np.linalg.norm(hg[:, :3], axis=1) if hg.size else np.zeros(0))
         if hg.size:
             hg_max = max(hg_max, float(np.linalg.norm(hg[:, :3], axis=1).max()))
             fz_c = float(n[:, 2] @ tc)
@@ -114,14 +117,48 @@ def hetero_summary(mcap: Path, files: HeteroFiles) -> dict[str, Any]:
     if not t:
         return {"hetero": {"note": "no /sim/state_true in the recording"}}
     tens = np.array(tens)
+    hgs = np.array(hgs)
+    out_figs = _figure(mcap, np.array(t), np.array(phis), hgs, tens, team) if figures else []
     plan_t = np.asarray(doc["t"], dtype=float)
     plan_share = np.interp(t, plan_t, np.array(doc["h_oa"])[:, 2] / np.array(doc["h_od"])[:, 2])
     return {
         "max_phi_err_rad": float(np.max(phi_err)),
         "ground_wrench_max_N": hg_max,
+        "ground_force_max_N_per_robot": hgs.max(axis=0).tolist() if hgs.size else [],
         "uav_load_share": float(np.mean(share)) if share else None,
         "uav_load_share_planned": float(np.mean(plan_share)),  # over the same stamps
         "cable_tension_true_min_N": float(tens.min()), "cable_tension_true_max_N": float(tens.max()),
         "tension_bounds_N": [float(team.bounds.t_min.min()), float(team.bounds.t_max.max())],
         "plan": {k: doc.get(k) for k in ("name", "grid", "J", "phi0", "phiddot_max", "weights")},
+        "hetero_figures": out_figs,
     }
+
+
+def _figure(mcap: Path, t: np.ndarray, phis: np.ndarray, hgs: np.ndarray, tens: np.ndarray, team: Any) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    ax[0].plot(t, phis[:, 1], "k--", label="planned")
+    ax[0].plot(t, phis[:, 0], label="executed (true)")
+    ax[0].set_ylabel("phi [rad]")
+    ax[0].legend(fontsize=8)
+    for j in range(hgs.shape[1]):
+        ax[1].plot(t, hgs[:, j], label=f"ground robot {j}")
+    ax[1].set_ylabel("|f_g| [N]")
+    ax[1].legend(fontsize=8)
+    for i in range(tens.shape[1]):
+        ax[2].plot(t, tens[:, i], label=f"cable {i}")
+    for b in (team.bounds.t_min.min(), team.bounds.t_max.max()):
+        ax[2].axhline(b, color="k", ls=":", lw=0.8)
+    ax[2].set_ylabel("tension [N]")
+    ax[2].set_xlabel("t [s]")
+    ax[2].legend(fontsize=8)
+    fig.suptitle(f"{mcap.stem}: formation, ground robots, cables (true)")
+    fig.tight_layout()
+    path = mcap.with_name(mcap.stem + ".hetero.png")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return [path.name]
