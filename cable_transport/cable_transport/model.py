@@ -454,18 +454,23 @@ def team_from_dict(d: Mapping[str, Any]) -> Team:
     )
 
 
-def load_team(path: str | Path) -> Team:
-    """Load and validate a team from a YAML file (schema: :func:`team_from_dict`)."""
-    import yaml  # local import: only the loader needs PyYAML
+def read_yaml(path: str | Path, hint: str = "") -> Any:
+    """The content of a YAML file; ConfigError naming the file when it is missing or invalid
+    (``hint`` is appended to the "file not found" message)."""
+    import yaml  # local import: only the loaders need PyYAML
 
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        return yaml.safe_load(path.read_text())
     except FileNotFoundError:
-        raise ConfigError(str(path), "file not found") from None
+        raise ConfigError(str(path), "file not found" + (f" ({hint})" if hint else "")) from None
     except yaml.YAMLError as exc:
         raise ConfigError(str(path), f"invalid YAML: {exc}") from None
-    return team_from_dict(data)
+
+
+def load_team(path: str | Path) -> Team:
+    """Load and validate a team from a YAML file (schema: :func:`team_from_dict`)."""
+    return team_from_dict(read_yaml(path))
 
 
 def default_team_path() -> Path:
@@ -480,5 +485,5 @@ def default_team() -> Team:
 
 __all__ = [
     "GRAVITY", "Payload", "Uav", "GroundRobot", "TensionBounds", "Gains", "InitialState", "Team",
-    "team_from_dict", "load_team", "default_team", "default_team_path",
+    "team_from_dict", "load_team", "default_team", "default_team_path", "read_yaml",
 ]

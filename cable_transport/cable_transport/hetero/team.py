@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from ..errors import ConfigError
 from ..geometry import rpy_to_rot
-from ..model import GRAVITY, TensionBounds, _array, _inertia, _per_cable, _positive, _section
+from ..model import GRAVITY, TensionBounds, _array, _inertia, _per_cable, _positive, _section, read_yaml
 
 Array = NDArray[np.float64]
 
@@ -212,16 +212,7 @@ def hetero_team_from_dict(d: Mapping[str, Any]) -> HeteroTeam:
 
 def load_hetero_team(path: str | Path) -> HeteroTeam:
     """Load and validate a :class:`HeteroTeam` from a YAML file."""
-    import yaml  # local import: only the loader needs PyYAML
-
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(str(path), "file not found") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(str(path), f"invalid YAML: {exc}") from None
-    return hetero_team_from_dict(data)
+    return hetero_team_from_dict(read_yaml(path))
 
 
 def sec4_team_path() -> Path:

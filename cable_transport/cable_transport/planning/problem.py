@@ -30,10 +30,12 @@ from numpy.typing import NDArray
 
 from ..errors import ConfigError
 from ..hetero.team import HeteroTeam, load_hetero_team
+from ..model import read_yaml
 from .allocation import Weights
 from .dp import Boundary, Grid
 from .formation import default_azimuths
 from .trajectory import ObjectTrajectory, trajectory_from_dict
+from .trajectory import _num as _finite_number
 from .zonotope import KINDS
 
 Array = NDArray[np.float64]
@@ -113,12 +115,7 @@ def _grid_check(n_phi: Any, n_phidot: Any) -> tuple[int, int]:
 
 
 def _num(name: str, v: Any, lo: float | None = None, strict: bool = False) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ConfigError(name, f"not a number: {v!r}") from None
-    if not math.isfinite(x):
-        raise ConfigError(name, "is NaN or inf")
+    x = _finite_number(name, v)
     if lo is not None and (x < lo or (strict and x == lo)):
         raise ConfigError(name, f"must be {'>' if strict else '>='} {lo}, got {x}")
     return x
@@ -230,15 +227,8 @@ def problem_from_dict(d: Mapping[str, Any], base: Path = CONFIG_DIR) -> PlanProb
 
 def load_problem(path_or_case: str | Path) -> PlanProblem:
     """A problem from ``case1`` / ``case2`` (paper 2, Sec. IV-A/B) or a YAML path."""
-    import yaml
-
     path = CASES.get(str(path_or_case), Path(path_or_case))
-    try:
-        data = yaml.safe_load(Path(path).read_text())
-    except FileNotFoundError:
-        raise ConfigError(str(path), "file not found (give case1, case2 or a YAML path)") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(str(path), f"invalid YAML: {exc}") from None
+    data = read_yaml(path, "give case1, case2 or a YAML path")
     if isinstance(data, Mapping) and "name" not in data:
         data = {**data, "name": Path(path).stem.replace("plan_", "")}
     return problem_from_dict(data, Path(path).resolve().parent)
