@@ -172,7 +172,8 @@ bench: setup
 # $(MULTIHOST_RESULTS). `make test` runs only the short multi-host cases.
 MULTIHOST_RESULTS ?= bench/results/multihost.json
 multihost: setup
-	$(ROS_ENV) CT_MULTIHOST=1 CT_MULTIHOST_RESULTS=$(MULTIHOST_RESULTS) $(VPY) -m pytest tests/multihost $(MULTIHOST_ARGS)
+	$(ROS_ENV) CT_MULTIHOST=1 CT_MULTIHOST_RESULTS=$(MULTIHOST_RESULTS) \
+	    CT_MULTIHOST_RUNS_DIR=runs/multihost $(VPY) -m pytest tests/multihost $(MULTIHOST_ARGS)
 
 clean:
 	rm -rf $(VENV) $(ROS_WS)/build $(ROS_WS)/install $(ROS_WS)/log

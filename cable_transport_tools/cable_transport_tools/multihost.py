@@ -302,7 +302,7 @@ def figures(s: Mapping[str, Any]) -> dict[str, Any]:
 
 def format_table(results: Mapping[str, Mapping[str, Any]]) -> str:
     """One row per run: rtf, latency median/p99, lockstep timeouts, payload error, bytes."""
-    head = (f"{'run':34s} {'rtf':>5s} {'lat med':>8s} {'lat p99':>8s} {'timeouts':>8s} "
+    head = (f"{'run':34s} {'rtf':>5s} {'rtf of rounds':>13s} {'lat med':>8s} {'lat p99':>8s} {'timeouts':>8s} "
             f"{'pos err':>8s} {'rot err':>8s} {'link bytes':>11s}")
     lines = [head, "-" * len(head)]
 
@@ -313,7 +313,9 @@ def format_table(results: Mapping[str, Mapping[str, Any]]) -> str:
         if not isinstance(r, Mapping) or "rtf" not in r:
             continue
         lat = r.get("latency_ms") or {}
-        lines.append(f"{name:34s} {f(r['rtf']):>5s} {f(lat.get('median'), nd=1):>8s} "
+        rr = [x.get("rtf") for x in r.get("rounds", []) if x.get("rtf") is not None]
+        span = f"{min(rr):.2f}-{max(rr):.2f}" if rr else "-"
+        lines.append(f"{name:34s} {f(r['rtf']):>5s} {span:>13s} {f(lat.get('median'), nd=1):>8s} "
                      f"{f(lat.get('p99'), nd=1):>8s} {r.get('lockstep_timeouts', 0):>8d} "
                      f"{f(r.get('max_pos_err_m'), 1e3, 1) + ' mm':>8s} "
                      f"{f(r.get('max_rot_err_deg'), nd=2):>8s} {r.get('bytes_over_links', 0):>11d}")
@@ -357,17 +359,32 @@ def machine() -> dict[str, Any]:
             "note": "2-core VM shared with other developers' processes while this ran"}
 
 
-def measure(seconds: float, runs_dir: Path, *, realtime_cut: bool = True) -> dict[str, Any]:
+ROUND_FIELDS = ("rtf", "latency_ms", "lockstep_timeouts", "max_pos_err_m", "max_rot_err_deg",
+                "bytes_over_links", "wall_s", "load_avg_1min_after", "status")
+CUT_FIELDS = ("ticks_while_down", "ticks_without_its_command",
+              "ticks_without_another_uavs_command", "rejoined", "rejoin_wall_s_after_link_up",
+              "safe_default_used", "payload_pos_err_max_around_cut_m",
+              "payload_rot_err_max_around_cut_deg", "payload_pos_err_max_after_recovery_m",
+              "uav_anchor_err_max_around_cut_m")
+
+
+def measure(seconds: float, runs_dir: Path, *, realtime_cut: bool = True,
+            rounds: int = 1) -> dict[str, Any]:
     """Scenario B: one host (the ordinary ct_demo graph), one namespace over UDP, across the
-    namespaces with both discovery modes, and with a 1 s link cut (lockstep, and real time)."""
+    namespaces with both discovery modes, and with a 1 s link cut (lockstep, and real time).
+    With ``rounds`` > 1 the runs are interleaved (every other round in reverse order, the
+    machine's load drifts); each entry then holds the round with the median real-time factor
+    and ``rounds``, the main figures of every round."""
     from .demo import run_scenario
     from .scenario import load_scenario
 
-    out: dict[str, Any] = {"scenario": "B_pilot", "sim_seconds": seconds, "machine": machine()}
+    out: dict[str, Any] = {"scenario": "B_pilot", "sim_seconds": seconds, "rounds": rounds,
+                           "machine": machine()}
     t0 = time.monotonic()
     sc = load_scenario("B_pilot")
     # the one-host run shares the machine's network with everyone's: a domain nobody holds
     single_domain, lock = claim_domain_id(71 + os.getpid() % 29)
+    cut_at = STARTUP_S + seconds / 2
     plan: list[tuple[str, Any]] = [
         ("single_host", lambda d: run_scenario(sc, d, duration_s=seconds,
                                                domain_id=single_domain, figures=False,
@@ -382,23 +399,38 @@ def measure(seconds: float, runs_dir: Path, *, realtime_cut: bool = True) -> dic
                                                             duration_s=seconds, domain_id=74)),
         ("multi_host_link_cut_lockstep", lambda d: run_multihost(
             "B_pilot", d, discovery="multicast", duration_s=seconds, domain_id=75,
-            cut=LinkCut("uav3", after_s=STARTUP_S + seconds / 2, duration_s=1.0))),
+            cut=LinkCut("uav3", after_s=cut_at, duration_s=1.0))),
     ]
     if realtime_cut:
         plan.append(("multi_host_link_cut_realtime", lambda d: run_multihost(
             "B_pilot", d, discovery="multicast", duration_s=seconds, domain_id=76,
-            mode="realtime", cut=LinkCut("uav3", after_s=STARTUP_S + seconds / 2, duration_s=1.0))))
-    for name, fn in plan:
-        t1 = time.monotonic()
-        try:
-            out[name] = figures(fn(runs_dir / name))
-        except RuntimeError as exc:
-            out[name] = {"error": str(exc)}
-        out[name]["wall_s"] = time.monotonic() - t1
-        out[name]["load_avg_1min_after"] = os.getloadavg()[0]
-        print(f"  {name}: {json.dumps({k: out[name].get(k) for k in FIELDS})} "
-              f"({out[name]['wall_s']:.0f} s)", flush=True)
-    lock.close()
+            mode="realtime", cut=LinkCut("uav3", after_s=cut_at, duration_s=1.0))))
+    runs: dict[str, list[dict[str, Any]]] = {name: [] for name, _ in plan}
+    try:
+        for r in range(rounds):
+            for name, fn in (plan if r % 2 == 0 else plan[::-1]):
+                t1 = time.monotonic()
+                try:
+                    res = figures(fn(runs_dir / f"{name}-{r}"))
+                except RuntimeError as exc:
+                    res = {"error": str(exc)}
+                res["wall_s"] = time.monotonic() - t1
+                res["load_avg_1min_after"] = os.getloadavg()[0]
+                runs[name].append(res)
+                print(f"  round {r}: {name}: {json.dumps({k: res.get(k) for k in FIELDS})} "
+                      f"({res['wall_s']:.0f} s)", flush=True)
+    finally:
+        lock.close()
+    for name, rs in runs.items():
+        ok = [x for x in rs if "error" not in x] or rs
+        ok_sorted = sorted(ok, key=lambda x: x.get("rtf") or 0.0)
+        out[name] = dict(ok_sorted[len(ok_sorted) // 2])
+        if rounds > 1:
+            out[name]["rounds"] = [
+                {**{k: x.get(k) for k in ROUND_FIELDS},
+                 **({"link_cut": {k: x["link_cut"].get(k) for k in CUT_FIELDS}}
+                    if "link_cut" in x else {}),
+                 **({"error": x["error"]} if "error" in x else {})} for x in rs]
     out["wall_s_total"] = time.monotonic() - t0
     out["machine"]["load_avg_1min_end"] = os.getloadavg()[0]
     return out
@@ -416,13 +448,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, help="write the figures here (JSON)")
     ap.add_argument("--runs-dir", type=Path, default=Path("runs/multihost"))
     ap.add_argument("--no-realtime-cut", action="store_true")
+    ap.add_argument("--rounds", type=int, default=1, help="interleaved repetitions")
     args = ap.parse_args(argv)
     reason = unavailable_reason()
     if reason:
         print(f"multihost: {reason}", file=sys.stderr)
         return 2
     try:
-        res = measure(args.seconds, args.runs_dir, realtime_cut=not args.no_realtime_cut)
+        res = measure(args.seconds, args.runs_dir, realtime_cut=not args.no_realtime_cut,
+                      rounds=args.rounds)
     except KeyboardInterrupt:
         print("\nmultihost: interrupted; namespaces and processes removed", file=sys.stderr)
         return 130

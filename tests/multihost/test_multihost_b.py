@@ -21,12 +21,15 @@ from cable_transport_tools.netns import Topology
 pytestmark = [pytest.mark.integration, pytest.mark.multihost_full, pytest.mark.timeout(1800)]
 
 SECONDS = float(os.environ.get("CT_MULTIHOST_SECONDS", "20"))
+ROUNDS = int(os.environ.get("CT_MULTIHOST_ROUNDS", "1"))
 SMOKE = Path(__file__).resolve().parents[1] / "integration"
 
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory: pytest.TempPathFactory, multihost_results: dict) -> dict:
-    res = measure(SECONDS, tmp_path_factory.mktemp("multihost"))
+    keep = os.environ.get("CT_MULTIHOST_RUNS_DIR")  # make multihost: runs/multihost (logs kept)
+    res = measure(SECONDS, Path(keep) if keep else tmp_path_factory.mktemp("multihost"),
+                  rounds=ROUNDS)
     multihost_results.update(res)  # printed (and written) at the end of the session
     return res
 
@@ -36,6 +39,11 @@ def results(tmp_path_factory: pytest.TempPathFactory, multihost_results: dict) -
 def test_b_runs_within_targets(results: dict, name: str) -> None:
     r = results[name]
     assert "error" not in r, r.get("error")
+    # every repetition, not only the median one. Lockstep timeouts: one of 3 static-peer
+    # rounds had 4 (1-min load average 6.4 on the 2 shared cores), the other 11 uncut rounds 0
+    for x in r.get("rounds", []):
+        assert x.get("status") == "completed", x
+        assert x["lockstep_timeouts"] <= 5 and x["max_pos_err_m"] <= 5e-3, x
     assert r["status"] == "completed"
     assert r["sim_seconds"] >= SECONDS - 0.1
     assert r["lockstep_timeouts"] <= 3
