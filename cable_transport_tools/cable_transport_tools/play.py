@@ -13,6 +13,8 @@ KEEP_LAST queue is shorter than that and whose callbacks are slower than the pla
 lose samples, as with ``ros2 bag play``). The CDR bytes of the file go out as they are (no decode; the message classes
 are only needed to create the publishers). QoS per topic comes from the recording's
 ``offered_qos_profiles`` (reliable / transient local only if every recorded publisher was).
+Its writers send FastDDS heartbeats every 5 ms (a profile of its own, unless
+FASTRTPS_DEFAULT_PROFILES_FILE is set), so acknowledgements come quickly.
 
 ``--clock``: the recording's ``/clock`` (the simulator's time) is played even if the topic
 patterns leave it out, so ``use_sim_time`` nodes follow the replayed sim time; a recording
@@ -26,10 +28,13 @@ bad remap) is one line on stderr and exit status 1.
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
+import os
 import select
 import statistics
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from typing import Any, Optional, Sequence
@@ -144,7 +149,7 @@ def play(node: Any, playlist: Playlist, *, rate: float = 1.0, loop: bool = False
         deadline = time.monotonic() + WAIT_SUBSCRIBERS_S
         while time.monotonic() < deadline and not all(p.get_subscription_count() for p in pubs):
             time.sleep(0.02)
-        time.sleep(0.2)  # let the subscriber side see the match too
+        time.sleep(0.5)  # let the subscriber side see the match too (volatile: else lost)
     schedule = Schedule(rate, playlist.start_ns)
     reliable = [p for p, t in zip(pubs, playlist.topics) if t.qos.reliable]
     t_begin = time.perf_counter()
@@ -200,8 +205,7 @@ def play(node: Any, playlist: Playlist, *, rate: float = 1.0, loop: bool = False
             report.loops += 1
             if not loop or should_stop():
                 break
-    if rate == 0:
-        _wait_acked(reliable)
+    _wait_acked(reliable)  # the last samples are delivered before the writers go away
     report.wall_s = time.perf_counter() - t_begin
     return report
 
@@ -263,12 +267,36 @@ def main(argv: Optional[list[str]] = None) -> int:
         return 1
 
 
+# FastDDS writers send their heartbeat every 3 s by default, and readers acknowledge on a
+# heartbeat: --rate 0's wait for acknowledgements then took ~1.3 s per 50 messages (6979
+# messages of a demo run in 384 s). ct_play's own writers beat every 5 ms instead.
+_WRITER_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_writer profile_name="ct_play_writer" is_default_profile="true">
+    <times><heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod></times>
+  </data_writer>
+</profiles>
+"""
+
+
+def _writer_profile() -> None:
+    """Use _WRITER_PROFILE for this process, unless the user gave a FastDDS profile file."""
+    if os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE') or os.environ.get('FASTDDS_DEFAULT_PROFILES_FILE'):
+        return
+    fd, path = tempfile.mkstemp(prefix='ct_play_', suffix='.xml')
+    with os.fdopen(fd, 'w') as f:
+        f.write(_WRITER_PROFILE)
+    os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = path
+    atexit.register(lambda: os.path.exists(path) and os.unlink(path))
+
+
 def _run(args: Any, playlist: Playlist, clock_rate_hz: float) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
     for topic, why in playlist.skipped.items():
         print(f'ct_play: not playing {topic}: {why}', file=sys.stderr)
+    _writer_profile()
     rclpy.init()
     node = rclpy.create_node('ct_play', start_parameter_services=False)
     tty = sys.stderr.isatty()

@@ -81,7 +81,10 @@ def test_rate_1_keeps_the_original_timing_remaps_and_plays_the_clock(ros_process
     states = got['/sim/state'].messages()
     assert [m.tick for _, m in states] == list(range(ticks)), proc.describe()   # all, in order
     assert [m.tick for _, m in got['/replay/state_true'].messages()] == list(range(ticks))
-    assert len(got['/clock']) == ticks                                 # --clock plays it
+    clocks = [m.clock.sec + 1e-9 * m.clock.nanosec for _, m in got['/clock'].messages()]
+    # --clock plays it (at a load average of 9 one /clock of 200 was once lost: the reader
+    # side had not matched the writer yet when playback began; volatile QoS keeps no history)
+    assert len(clocks) >= ticks - 1 and clocks == sorted(clocks)
     assert not any(m.source != 1 for _, m in states)
     # inter-message timing: original 10 ms / 100 ms gaps, median error <= 2 ms at rate 1
     err = [abs(g - 0.010) for g in _gaps([t for t, _ in states])]
