@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from cable_transport_ros.validate import reference_problem
 
 from .mcap_io import read_metadata
+from .mcap_io import summarize as summarize_topics
 
 Array = NDArray[np.float64]
 
@@ -137,8 +138,11 @@ def _series(rows: list[tuple[int, float, int, Any]], rejected: dict[str, int]
     )
 
 
-def load_run(path: str | Path) -> RunLog:
-    """Decode the topics a report uses from an MCAP file (see module docstring)."""
+def load_run(path: str | Path, measured: bool = False) -> RunLog:
+    """Decode the topics a report uses from an MCAP file (see module docstring).
+
+    ``measured``: also decode ``/sim/state`` (the noisy states the controllers saw) into
+    ``RunLog.state_meas``; the report does not need them (None otherwise)."""
     from mcap_ros2.reader import read_ros2_messages
 
     path = Path(path)
@@ -162,9 +166,13 @@ def load_run(path: str | Path) -> RunLog:
             per[why] = per.get(why, 0) + 1
         return why is not None
 
-    for m in read_ros2_messages(str(path)):
+    # decode only what the report uses (markers, diagnostics of every node, /rosout... are
+    # counted from the summary; /sim/state only if asked): decoding is most of ct_report's time
+    counts = {t: s.message_count for t, s in summarize_topics(path).items()}
+    decode = sorted(t for t in counts if (t in wanted and (measured or t != "/sim/state"))
+                    or _UAV_TOPIC.match(t))
+    for m in read_ros2_messages(str(path), topics=decode):
         topic = m.channel.topic
-        counts[topic] = counts.get(topic, 0) + 1
         msg = m.ros_msg
         if topic in ("/sim/state_true", "/sim/state"):
             if not reject(topic, state_problem(msg)):
