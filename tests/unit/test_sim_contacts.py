@@ -120,9 +120,10 @@ def cable_force_from_momentum(team: Team, s0: sim.SimState, s1: sim.SimState, dt
     return np.sum(F * n, axis=1)
 
 
-def thrust_loss_run(engine: str, e: float, seconds: float = 2.0):
+def thrust_loss_run(engine: str, e: float, seconds: float = 2.0, cut: float = 0.2):
     """8-UAV team, closed loop at 100 Hz (controller_tick), UAV 0's thrust cut to 0 for
-    0.2 s from t = 0.3 s. Returns per-step (t, tension, impulse, taut, delivered, residual)."""
+    `cut` [s] from t = 0.3 s. Returns per-step (t, tension, impulse, taut, delivered,
+    residual, slack events, taut events)."""
     from cable_transport.control.task_space import PayloadReference, PayloadStateEstimate
     from cable_transport.control.tick import controller_tick, initial_controller_state
     from cable_transport.control.uav import UavState
@@ -141,7 +142,7 @@ def thrust_loss_run(engine: str, e: float, seconds: float = 2.0):
         ctrl, out = controller_tick(team, ctrl, payload, uavs, ref,
                                     InternalMotionMode.RIGID_WITH_PAYLOAD, 0.0, 0.01)
         thrust = np.array(out.thrust)
-        if 0.3 <= k * 0.01 < 0.5:
+        if 0.3 <= k * 0.01 < 0.3 + cut - 1e-9:
             thrust[0] = 0.0
         u = sim.UavInputs(mode=np.zeros(m, dtype=int), thrust=thrust, R_d=out.R_d,
                           omega_d_B=out.omega_d_B, torque_B=np.zeros((m, 3)))
@@ -184,6 +185,26 @@ def test_thrust_loss_reports_delivered_force_every_step(engine, e):
     assert 0 < nt < 200 and nt - ns == int(taut[-1].sum()) - team.m
     assert np.max(np.array([r[5] for r in rows])) < 1e-9
     assert np.linalg.norm(s.p_W - team.initial.p_W) < 0.05
+
+
+@pytest.mark.parametrize("engine", ENGINES[-1:])
+def test_short_thrust_loss_settles_back_to_hover(engine):
+    """0.1 s of lost thrust, e = 0.3: the team recovers, and then every cable is taut and
+    reports its hover tension (before the fix, from 1.5 s on: every cable flagged slack,
+    0 N reported, jerked every step)."""
+    team, s, rows = thrust_loss_run(engine, 0.3, seconds=2.0, cut=0.1)
+    t = np.array([r[0] for r in rows])
+    T = np.array([r[1] for r in rows])
+    imp = np.array([r[2] for r in rows])
+    taut = np.array([r[3] for r in rows])
+    F = np.array([r[4] for r in rows])
+    late = t > 1.5
+    np.testing.assert_allclose(T, F, atol=0.01)
+    assert taut[late].all()
+    assert np.sum(imp[late] > 1e-6) == 0
+    t_static = sim.static_tensions(team, team.initial.p_W, team.initial.R_WL, team.initial.n_W)
+    np.testing.assert_allclose(T[-1], t_static, atol=0.05)
+    assert np.linalg.norm(s.p_W - team.initial.p_W) < 1e-3
 
 
 @pytest.mark.parametrize("engine", ENGINES)
