@@ -3,9 +3,10 @@
 Paper 2, eq. (1): the end-effector's imposed dynamics ``M_g vdot_g = u_g - D_g v_g - h_g``;
 to exert the grasp wrench h_g,d (tension_distributor in hetero mode) while following the
 object, the robot commands ``u_g = h_g,d + M_g vdot_g,d + D_g v_g`` (:mod:`.hetero`), with
-vdot_g,d the grasp point's acceleration of the payload reference (extrapolated to the tick's
-stamp, second order, like the other controllers) and v_g the end-effector's measured twist of
-/sim/state k. The setpoint and the state are joined by tick (one command per tick; sim_node
+vdot_g,d the grasp point's acceleration of the object's commanded motion (the payload reference
+extrapolated to the tick's stamp plus the task-space law's (23) feedback on the measured object
+state of /sim/state k: the acceleration the object is asked to have) and v_g the
+end-effector's measured twist of /sim/state k. The setpoint and the state are joined by tick (one command per tick; sim_node
 with ``ground_lockstep`` waits for it).
 
 Input validation: non-finite messages, a setpoint for another robot, a state without this
@@ -19,7 +20,7 @@ from typing import Any, Optional
 
 import numpy as np
 from cable_transport.control.task_space import PayloadReference
-from cable_transport.hetero.execute import grasp_accelerations
+from cable_transport.hetero.execute import commanded_acceleration, grasp_accelerations
 from cable_transport_msgs.msg import GroundCommand, PayloadReference as PayloadReferenceMsg, SystemState
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
@@ -122,7 +123,9 @@ class GroundControllerNode(Node):
     def _publish(self, state: SystemState, h_d: np.ndarray) -> None:
         t = cv.stamp_to_s(state.header.stamp)
         ref, _ = self._refs.at(t, self._pose0)
-        acc = grasp_accelerations(self.team, ref.R_WL, ref.omega_W, ref.a_W, ref.omegadot_W)[self.j]
+        est = cv.payload_state_from_msg(state)
+        acc_c, wdot_c = commanded_acceleration(self.team, ref, est.p_W, est.R_WL, est.v_W, est.omega_W)
+        acc = grasp_accelerations(self.team, est.R_WL, est.omega_W, acc_c, wdot_c)[self.j]
         b = state.ground[self.j]
         twist = np.array([b.twist.linear.x, b.twist.linear.y, b.twist.linear.z,
                           b.twist.angular.x, b.twist.angular.y, b.twist.angular.z])
