@@ -39,12 +39,14 @@ class HeteroAllocator:
         self.hteam = hetero_team_from_team(team)
         self.weights = al.Weights(float(weights[0]), float(weights[1]), 0.0)
 
-    def split(self, R_WL: Array, n_W: Array, wrench_O: Array) -> HeteroTensions:
-        """wrench_O (6,): [force; torque about O_L] (the task-space command) [world]."""
+    def split(self, R_WL: Array, n_W: Array, wrench_O: Array, t_min: Array | None = None,
+              t_max: Array | None = None) -> HeteroTensions:
+        """wrench_O (6,): [force; torque about O_L] (the task-space command) [world]; t_min/t_max
+        (m,) [N]: the node's bounds (default: the team's)."""
         c_W = R_WL @ self.team.payload.com_L
         w = np.array(wrench_O, dtype=float)
         w[3:] -= np.cross(c_W, w[:3])  # about the centre of mass (paper 2's r vectors)
-        s = allocate(self.hteam, self.weights, R_WL, n_W, w)
+        s = allocate(self.hteam, self.weights, R_WL, n_W, w, t_min, t_max)
         t_free = s.tensions
         if s.ok:  # the same QP without the tension box
             from cable_transport.hetero.model import grasp_matrices, wrench_generators

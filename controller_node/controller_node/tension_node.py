@@ -143,7 +143,7 @@ class TensionDistributorNode(Node):
         geo = cv.geometry_from_task_space_command(self.team, cmd)
         R = cv.rot_from_quat_msg(cmd.payload_orientation)
         t0 = time.perf_counter()
-        sp = self._hetero.split(R, geo.n_W, cv.wrench_from_msg(cmd.wrench))
+        sp = self._hetero.split(R, geo.n_W, cv.wrench_from_msg(cmd.wrench), self._t_min, self._t_max)
         solve_us = 1e6 * (time.perf_counter() - t0)
         self._last_status = TensionStatus.OPTIMAL if sp.ok else TensionStatus.FAILED
         if not sp.ok:

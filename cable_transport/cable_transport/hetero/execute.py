@@ -161,13 +161,15 @@ class HeteroSplit:
     residual: float
 
 
-def allocate(hteam: HeteroTeam, weights: al.Weights, R_WL: Array, n_W: Array, wrench_W: Array) -> HeteroSplit:
+def allocate(hteam: HeteroTeam, weights: al.Weights, R_WL: Array, n_W: Array, wrench_W: Array,
+             t_min: Array | None = None, t_max: Array | None = None) -> HeteroSplit:
     """The reduced QP (33) at the measured geometry: min gamma_2 |t|^2 + w^T Q w over the tension
     box, ``w = h_d - W t``, then ``h_g = G_g^T (G_g G_g^T)^{-1} w``. wrench_W (6,): the desired
     object wrench [force; torque about the centre of mass], world. n_W (N_a, 3) unit cable
     directions (attach point -> UAV). Never NaN: a non-finite input gives ok=False and the
-    tension midpoints."""
-    lo, hi = hteam.bounds.t_min, hteam.bounds.t_max
+    tension midpoints. t_min/t_max (N_a,) override the team's bounds."""
+    lo = hteam.bounds.t_min if t_min is None else np.asarray(t_min, dtype=float)
+    hi = hteam.bounds.t_max if t_max is None else np.asarray(t_max, dtype=float)
     ng = hteam.n_g
     if not (np.all(np.isfinite(R_WL)) and np.all(np.isfinite(n_W)) and np.all(np.isfinite(wrench_W))):
         return HeteroSplit(0.5 * (lo + hi), np.zeros((ng, 6)), False, float("inf"))
