@@ -244,8 +244,3 @@ def solve(stage: Array, grid: Grid, bc: Boundary = Boundary(), phiddot_max: floa
         if window is None:
             phid[K - 1] = grid.phidot[jf] if jf is not None else 0.0
     return DPResult(True, float(start[i0]), phi, phid, i0, start)
-
-
-def path_cost(stage_at, phi: Array, T: float) -> float:
-    """J = sum_k T l(k, phi_k) along a path, with ``stage_at(k, phi)`` exact."""
-    return float(sum(T * stage_at(k, p) for k, p in enumerate(phi)))
