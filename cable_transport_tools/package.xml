@@ -3,7 +3,7 @@
 <package format="3">
   <name>cable_transport_tools</name>
   <version>0.1.0</version>
-  <description>Record every topic to MCAP, repair truncated recordings, report/plot runs, run the demo.</description>
+  <description>Record every topic to MCAP, repair truncated recordings, inspect (ct_info) and replay (ct_play) them, report/plot/compare runs, open-loop regression of the controllers (ct_regress), run the demo.</description>
   <maintainer email="dev@cable-transport.invalid">cable_transport developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -12,9 +12,12 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>cable_transport</exec_depend>
   <exec_depend>cable_transport_ros</exec_depend>
   <exec_depend>cable_transport_msgs</exec_depend>
+  <exec_depend>controller_node</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
