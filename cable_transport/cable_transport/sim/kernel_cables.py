@@ -394,6 +394,32 @@ def _post_step(y, taut_prev, contact_tol, e, projection, projection_tol, slack_t
 
 
 @njit(cache=True)
+def _min_taut_phid(y, taut, bL, rho):
+    """min over the taut cables of phid [m/s] (+inf if none), without temporaries: the cheap
+    test of whether any taut cable still shortens (kernel_step._step then computes the
+    contact bias from :func:`_rates`)."""
+    m = rho.shape[0]
+    R = y[3:12]
+    oa, ov = 18, 18 + 12 * m
+    best = math.inf
+    for i in range(m):
+        if not taut[i]:
+            continue
+        b0 = R[0] * bL[i, 0] + R[1] * bL[i, 1] + R[2] * bL[i, 2]
+        b1 = R[3] * bL[i, 0] + R[4] * bL[i, 1] + R[5] * bL[i, 2]
+        b2 = R[6] * bL[i, 0] + R[7] * bL[i, 1] + R[8] * bL[i, 2]
+        l0 = y[oa + 3 * i] - y[0] - b0
+        l1 = y[oa + 3 * i + 1] - y[1] - b1
+        l2 = y[oa + 3 * i + 2] - y[2] - b2
+        d = math.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
+        w0, w1, w2 = _cross(y[15], y[16], y[17], b0, b1, b2)
+        s = (l0 * (y[ov + 3 * i] - y[12] - w0) + l1 * (y[ov + 3 * i + 1] - y[13] - w1)
+             + l2 * (y[ov + 3 * i + 2] - y[14] - w2)) / d
+        best = min(best, s)
+    return best
+
+
+@njit(cache=True)
 def _rates(y, bL, rho):
     """(phi (m,), phid (m,)) of the cables (mirror of integrator._rates)."""
     n, bW, phi, phid = _cable_state(y, bL, rho)

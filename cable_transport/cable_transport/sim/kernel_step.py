@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .kernel_cables import _cross, _post_step, _rates, _residual, njit
+from .kernel_cables import _cross, _min_taut_phid, _post_step, _rates, _residual, njit
 from .kernel_rk4 import _rk4
 
 MAX_EVENTS_PER_STEP = 8  # = integrator.MAX_EVENTS_PER_STEP
@@ -117,9 +117,19 @@ def _step(y, taut, warm, thr_cmd, tq_cmd, ug, dt, e, projection, projection_tol,
     settle = np.empty(m)
     bias = np.zeros(m)
     for event in range(MAX_EVENTS_PER_STEP + 1):
-        phi0, phid0 = _rates(y, bL, rho)
-        for i in range(m):
-            bias[i] = min(phid0[i] + slack_tol, 0.0) / h_left if taut[i] else 0.0
+        # contact bias (integrator.contact_bias): exactly 0 unless a taut cable shortens faster
+        # than slack_tol; the cheap test has a margin of half of it over round-off
+        have_rates = False
+        phi0 = np.empty(0)
+        phid0 = np.empty(0)
+        if _min_taut_phid(y, taut, bL, rho) < -0.5 * slack_tol:
+            phi0, phid0 = _rates(y, bL, rho)
+            have_rates = True
+            for i in range(m):
+                bias[i] = min(phid0[i] + slack_tol, 0.0) / h_left if taut[i] else 0.0
+        else:
+            for i in range(m):
+                bias[i] = 0.0
         y1, tm, hm, warm1, iters, phi1 = _rk4(y, h_left, thr_cmd, tq_cmd, taut, ug, warm, K, bL,
                                               rho, mu, JB, tau, JL, comL, Mg, Dg, gL, bias)
         h_used = h_left
@@ -129,6 +139,8 @@ def _step(y, taut, warm, thr_cmd, tq_cmd, ug, dt, e, projection, projection_tol,
             if (not taut[i]) and phi1[i] >= 0.0:
                 any_new = True
         if any_new:
+            if not have_rates:
+                phi0, phid0 = _rates(y, bL, rho)
             phi1b, phid1 = _rates(y1, bL, rho)
             for i in range(m):
                 settle[i] = dt * max(grav, (phid1[i] - phid0[i]) / h_left)
