@@ -71,8 +71,11 @@ def compare_rows(c: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     return rows
 
 
-def format_compare(c: dict[str, Any]) -> str:
+def format_compare(c: dict[str, Any], width: int = 36) -> str:
+    """The comparison as text; cells longer than ``width`` are cut (the JSON has them whole)."""
+    cut = lambda v: v if len(v) <= width else v[:width - 3] + '...'  # noqa: E731
     rows = [('', f"A: {c['a']['file']}", f"B: {c['b']['file']}", 'B - A')] + compare_rows(c)
+    rows = [(r[0],) + tuple(cut(v) for v in r[1:]) for r in rows]
     w = [max(len(r[i]) for r in rows) for i in range(4)]
     return '\n'.join('  ' + '  '.join(f'{r[i]:<{w[i]}}' for i in range(4)).rstrip() for r in rows)
 

@@ -16,10 +16,11 @@ import sys
 import time
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Sequence
 
 from cable_transport.errors import ConfigError
 
+from .mcap_io import RecordingError
 from .procs import NodeProcesses, executable, raise_priority, ros_args
 from .report import format_table, report
 from .scenario import Scenario, config_dir, list_scenarios, load_scenario, node_commands
@@ -134,8 +135,12 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                  wall_timeout_s: float | None = None, quiet: bool = False,
                  record_per_uav_topics: bool = False,
                  env_overrides: Mapping[str, str] | None = None,
-                 launcher: Callable[[str, list[str]], list[str]] | None = None) -> dict:
+                 launcher: Callable[[str, list[str]], list[str]] | None = None,
+                 extra_processes: Sequence[tuple[str, list[str]]] = ()) -> dict:
     """Run one scenario end to end; returns the summary (also written next to the MCAP).
+
+    ``extra_processes``: (name, argv) started right before sim_node (e.g. ``ct_play`` of a
+    recorded /joy, cable_transport_tools.refly).
 
     ``env_overrides`` go into every process's environment after the defaults (localhost
     discovery); ``launcher(name, argv)`` returns the argv actually started, right before each
@@ -156,6 +161,7 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
 
         hetero = prepare(sc, log_dir, quiet)
     commands = node_commands(sc, composed=composed, duration_s=duration, mode=mode, hetero=hetero)
+    commands = commands[:-1] + [(n, list(a)) for n, a in extra_processes] + commands[-1:]  # sim last
     meta = {
         "scenario": sc.name, "description": sc.description, "mode": mode or sc.mode,
         "control_rate_hz": sc.control_rate_hz, "duration_s": duration, "composed": composed,
@@ -260,6 +266,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs-dir", type=Path, default=Path("runs"))
     ap.add_argument("--domain-id", type=int)
     ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--refly", type=Path, metavar="RUN.mcap",
+                    help="re-fly a recorded pilot session: the scenario of RUN.mcap with its /joy "
+                         "played by sim time instead of the joy script; prints how far the payload "
+                         "trajectories are apart")
     ap.add_argument("--record-per-uav-topics", action="store_true",
                     help="also record /uav*/anchor_reference and /uav*/command (their content is "
                          "in /anchor_references and /sim/applied_commands anyway)")
@@ -268,15 +278,22 @@ def main(argv: list[str] | None = None) -> int:
         if args.list:
             print("\n".join(list_scenarios()))
             return 0
-        sc = load_scenario(args.scenario)
-        print(f"ct_demo: scenario {sc.name} ({sc.description.strip()}), config {config_dir()}")
-        s = run_scenario(sc, args.runs_dir, composed=args.composed, duration_s=args.duration,
-                         mode=args.mode, domain_id=args.domain_id, figures=not args.no_figures,
-                         record_per_uav_topics=args.record_per_uav_topics)
+        if args.refly is not None:
+            from .refly import describe, refly
+
+            s = refly(args.refly, args.runs_dir, duration_s=args.duration, composed=args.composed,
+                      domain_id=args.domain_id, figures=not args.no_figures)
+            print(describe(s))
+        else:
+            sc = load_scenario(args.scenario)
+            print(f"ct_demo: scenario {sc.name} ({sc.description.strip()}), config {config_dir()}")
+            s = run_scenario(sc, args.runs_dir, composed=args.composed, duration_s=args.duration,
+                             mode=args.mode, domain_id=args.domain_id, figures=not args.no_figures,
+                             record_per_uav_topics=args.record_per_uav_topics)
     except ConfigError as exc:
         print(f"ct_demo: configuration error: {exc}", file=sys.stderr)
         return 2
-    except RuntimeError as exc:
+    except (RuntimeError, RecordingError) as exc:
         print(f"ct_demo: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

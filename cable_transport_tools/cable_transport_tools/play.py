@@ -21,6 +21,9 @@ patterns leave it out, so ``use_sim_time`` nodes follow the replayed sim time; a
 without ``/clock`` gets one generated from its log times at ``--clock-rate`` Hz (what
 ``ros2 bag play --clock`` does).
 
+``--by-stamp``: each message goes out on the first live ``/clock`` after its ``header.stamp``
+(re-flying a recorded pilot's /joy into a new run of the scenario, whatever its pace).
+
 On a terminal: space pauses and resumes, ``s`` publishes the next message while paused.
 Bad input (missing file, not MCAP, truncated, unknown topic, message type not installed,
 bad remap) is one line on stderr and exit status 1.
@@ -210,6 +213,58 @@ def play(node: Any, playlist: Playlist, *, rate: float = 1.0, loop: bool = False
     return report
 
 
+def play_by_stamp(node: Any, playlist: Playlist, *, should_stop: Any = lambda: False,
+                  progress: Optional[Any] = None) -> PlayReport:
+    """Publish each message on the first live ``/clock`` after its ``header.stamp``
+    (re-flying a recorded pilot session into a new run: the recorded /joy goes out at the
+    sim times it was stamped with, whatever the new run's pace). First *after*: in a recorded
+    run joy_player's Joy stamped t reached teleop_node after teleop's own timer at t had run
+    (both wake on the same /clock), so teleop used it from t + one period; with ``>=`` a
+    re-flown B run was 5.5 mm ahead of the original from the first pilot input, with ``>`` it
+    was identical for 3.3 s (the race then went the other way once: 5.5 mm at the end).
+    Topics whose messages do not start with a std_msgs/Header are not played."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    from .playlist import header_stamp_ns
+
+    if not any(t.has_header for t in playlist.topics):
+        raise PlayError('--by-stamp: no selected topic has a std_msgs/Header first (nothing '
+                        'to pace by the live /clock)')
+    pubs = [node.create_publisher(cls, t.out_topic, _qos_profile(t.qos))
+            for cls, t in zip(message_classes(playlist), playlist.topics)]
+    now_ns: list[Optional[int]] = [None]
+    node.create_subscription(Clock, '/clock', lambda m: now_ns.__setitem__(
+        0, m.clock.sec * 1_000_000_000 + m.clock.nanosec),
+        QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    ex = SingleThreadedExecutor(context=node.context)
+    ex.add_node(node)
+    report = PlayReport(published={t.out_topic: 0 for t in playlist.topics if t.has_header},
+                        log_span_s=(playlist.end_ns - playlist.start_ns) * 1e-9)
+    t_begin = last = time.perf_counter()
+    try:
+        for k, log_ns, data in iter_raw(playlist):
+            if not playlist.topics[k].has_header:
+                continue
+            stamp = header_stamp_ns(data)
+            while now_ns[0] is None or now_ns[0] <= stamp:
+                if should_stop():
+                    return report
+                ex.spin_once(timeout_sec=0.05)
+                if progress is not None and time.perf_counter() - last >= 1.0:
+                    progress(report, log_ns)
+                    last = time.perf_counter()
+            pubs[k].publish(data)
+            report.published[playlist.topics[k].out_topic] += 1
+        _wait_acked([p for p, t in zip(pubs, playlist.topics) if t.qos.reliable])
+    finally:
+        ex.remove_node(node)
+        ex.shutdown()
+        report.wall_s = time.perf_counter() - t_begin
+    return report
+
+
 def _time_msg(ns: int) -> Any:
     from builtin_interfaces.msg import Time
 
@@ -243,6 +298,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument('--start', type=float, default=0.0, help='skip the first S seconds')
     ap.add_argument('--duration', type=float, help='play only S seconds')
     ap.add_argument('-l', '--loop', action='store_true', help='play again and again')
+    ap.add_argument('--by-stamp', action='store_true',
+                    help='publish each message when the live /clock reaches its header stamp '
+                         '(re-fly a recorded /joy into a new run; not with --clock/--loop/--rate)')
     ap.add_argument('--wait-subscribers', action='store_true',
                     help=f'wait (at most {WAIT_SUBSCRIBERS_S:g} s) until every played topic has a subscriber')
     ap.add_argument('--delay', type=float, default=0.0, help='wait S seconds before playing')
@@ -255,6 +313,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     try:
         if args.rate < 0:
             raise PlayError(f'--rate must be >= 0, got {args.rate}')
+        if args.by_stamp and (args.clock or args.loop or args.rate != 1.0):
+            raise PlayError('--by-stamp follows the live /clock: not with --clock, --loop or --rate')
         remaps = parse_remaps(args.remap)
         names = make_playlist(args.mcap).topics  # validates the file first
         has_clock = any(t.topic == '/clock' for t in names)
@@ -311,9 +371,12 @@ def _run(args: Any, playlist: Playlist, clock_rate_hz: float) -> int:
     try:
         if args.delay > 0:
             time.sleep(args.delay)
-        rep = play(node, playlist, rate=args.rate, loop=args.loop, clock_rate_hz=clock_rate_hz,
-                   wait_subscribers=args.wait_subscribers, keys=True, progress=progress,
-                   should_stop=lambda: not rclpy.ok())
+        if args.by_stamp:
+            rep = play_by_stamp(node, playlist, progress=progress, should_stop=lambda: not rclpy.ok())
+        else:
+            rep = play(node, playlist, rate=args.rate, loop=args.loop, clock_rate_hz=clock_rate_hz,
+                       wait_subscribers=args.wait_subscribers, keys=True, progress=progress,
+                       should_stop=lambda: not rclpy.ok())
         if tty and not args.quiet:
             print(file=sys.stderr)
         print(f'ct_play: {rep.describe()}', file=sys.stderr)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import fnmatch
 import re
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping, Optional, Sequence
@@ -16,6 +17,7 @@ import yaml
 
 from .mcap_io import PathLike, RecordingError
 
+_CONSTANT = re.compile(r'^\S+\s+[A-Za-z_]\w*\s*=')
 _TOPIC = re.compile(r'^/?[A-Za-z_~{][A-Za-z0-9_/{}~]*$')
 
 
@@ -41,6 +43,7 @@ class PlayTopic:
     count: int
     qos: PlayQos
     channel_ids: tuple[int, ...]
+    has_header: bool = False   # first field std_msgs/Header: the stamp can be read raw
 
 
 @dataclass
@@ -149,7 +152,7 @@ def make_playlist(path: PathLike, topics: Sequence[str] = (), exclude: Sequence[
             topic=topic, out_topic=remaps.get(topic, topic), type_name=schema.name,
             count=sum(counts.get(c.id, 0) for c in chans),
             qos=qos_from_offers(chans[0].metadata.get('offered_qos_profiles', '')),
-            channel_ids=tuple(c.id for c in chans)))
+            channel_ids=tuple(c.id for c in chans), has_header=_leading_header(schema.data)))
     first, last = summary.statistics.message_start_time, summary.statistics.message_end_time
     start = first + int(start_s * 1e9)
     end = last if duration_s is None else min(last, start + int(duration_s * 1e9))
@@ -158,6 +161,24 @@ def make_playlist(path: PathLike, topics: Sequence[str] = (), exclude: Sequence[
                         f'({(last - first) * 1e-9:.3f} s long)')
     return Playlist(path=p, topics=chosen, start_ns=start, end_ns=end, first_ns=first,
                     last_ns=last, skipped=skipped)
+
+
+def _leading_header(schema_data: bytes) -> bool:
+    """Is the first field of this ``ros2msg`` definition a ``std_msgs/Header``? (Constants,
+    ``TYPE NAME=VALUE``, are not fields.)"""
+    for line in schema_data.decode('utf-8', 'replace').splitlines():
+        line = line.split('#', 1)[0].strip()
+        if line and not _CONSTANT.match(line):
+            return line.split()[0] in ('std_msgs/Header', 'std_msgs/msg/Header', 'Header')
+    return False
+
+
+def header_stamp_ns(data: bytes) -> int:
+    """``header.stamp`` [ns] of a CDR message whose first field is a std_msgs/Header (read
+    from the bytes: sec int32 and nanosec uint32 right after the 4-byte encapsulation)."""
+    order = '<' if data[1] & 1 else '>'
+    sec, nsec = struct.unpack_from(order + 'iI', data, 4)
+    return sec * 1_000_000_000 + nsec
 
 
 def iter_raw(playlist: Playlist) -> Iterator[tuple[int, int, bytes]]:

@@ -329,6 +329,8 @@ def make_recorder_node(**node_kwargs: Any) -> Any:
             for topic in self._subs:
                 seen = self._seen_publishers.setdefault(topic, set())
                 for info in self.get_publishers_info_by_topic(topic):
+                    if 'UNKNOWN' in info.node_name:  # not discovered yet (or just gone)
+                        continue
                     ns = info.node_namespace.rstrip('/')
                     seen.add(f'{ns}/{info.node_name}')
 

@@ -191,10 +191,16 @@ def summarize(run: RunLog, warmup_s: float = 1.0) -> dict[str, Any]:
             "rejected_total", "stale_events") if k in run.sim_diagnostics},
         "topics": run.topics,
         "rejected_messages": run.rejected,
-        "publishers": {t: p for t, p in run.publishers.items() if len(p) > 1},
+        "publishers": {t: p for t, p in run.publishers.items() if len(p) > 1 and t in CONTROL_TOPICS},
         "notes": _notes(run, ok),
     }
     return summary
+
+
+# The topics the figures come from (a second publisher on /rosout or a diagnostics topic is
+# no news; one on these is).
+CONTROL_TOPICS = frozenset({"/sim/state", "/sim/state_true", "/payload/reference", "/tensions",
+                            "/anchor_references", "/sim/applied_commands", "/internal_motion"})
 
 
 def _notes(run: RunLog, ok: Array) -> list[str]:
@@ -207,7 +213,7 @@ def _notes(run: RunLog, ok: Array) -> list[str]:
             f"{st.t[-1]:.2f} s; references {run.ref_t[0]:.2f}-{run.ref_t[-1]:.2f} s): was "
             "teleop_node started without -p use_sim_time:=true?")
     for topic, nodes in sorted(run.publishers.items()):
-        if len(nodes) > 1:
+        if len(nodes) > 1 and topic in CONTROL_TOPICS:
             notes.append(f"{topic} had {len(nodes)} publishers ({', '.join(nodes)}); a "
                          "recording does not say which sent a message: every accepted one is "
                          "used, as the controllers use it")

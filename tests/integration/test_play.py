@@ -146,3 +146,34 @@ def test_loop_and_a_generated_clock_until_interrupted(ros_process, tmp_path) -> 
     first, last = WALL0_NS * 1e-9, WALL0_NS * 1e-9 + (ticks - 1) * 0.01
     assert all(first - 1e-6 <= c <= last + 1e-6 for c in clocks)   # the recording's log times
     assert 'Traceback' not in proc.stderr()
+
+
+def test_by_stamp_follows_the_live_clock(ros_process, tmp_path) -> None:
+    """Re-fly: --by-stamp sends each message on the first live /clock after its header stamp,
+    at the new run's pace (here a clock this test advances by hand, stopping in between)."""
+    from cable_transport_msgs.msg import SystemState
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    from cable_transport_tools.play import _time_msg
+
+    path = write_run(tmp_path / 'run.mcap', ticks=50)   # stamps 0.00 .. 0.49 s
+    with private_context() as ctx:
+        node, got = _listen(ctx, {'/sim/state': SystemState})
+        clock = node.create_publisher(Clock, '/clock', QoSProfile(
+            depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        try:
+            proc = ros_process(PLAY + [str(path), '--topics', '/sim/state', '--by-stamp', '-q'])
+            assert spin_until(node, lambda: clock.get_subscription_count() > 0 and
+                              node.count_publishers('/sim/state') > 0, 30.0), proc.describe()
+            spin_until(node, lambda: False, 0.5)
+            # each message goes out on the first clock *after* its stamp
+            for t, expected in ((0.0, 0), (0.105, 11), (0.2, 20), (0.5, 50)):
+                clock.publish(Clock(clock=_time_msg(int(t * 1e9))))
+                assert spin_until(node, lambda: len(got['/sim/state']) >= expected, 10.0), proc.describe()
+                spin_until(node, lambda: False, 0.3)           # and no more than that
+                assert len(got['/sim/state']) == expected, (t, len(got['/sim/state']))
+            assert proc.wait(timeout=10) == 0, proc.describe()   # all played: it ends
+        finally:
+            node.destroy_node()
+    assert [m.tick for _, m in got['/sim/state'].messages()] == list(range(50))

@@ -295,3 +295,12 @@ def test_compare_two_runs_and_the_html_pages(runs, tmp_path, capsys) -> None:
     # bad input
     assert report_main(['--compare', str(a), str(runs['junk'])]) == 1
     assert 'not an MCAP file' in capsys.readouterr().err
+
+
+def test_play_reads_header_stamps_raw(runs) -> None:
+    from cable_transport_tools.playlist import header_stamp_ns, iter_raw, make_playlist
+
+    pl = make_playlist(runs['good'], topics=['/sim/state', '/clock'])
+    assert {t.topic: t.has_header for t in pl.topics} == {'/sim/state': True, '/clock': False}
+    stamps = [header_stamp_ns(d) for k, _, d in iter_raw(pl) if pl.topics[k].topic == '/sim/state']
+    assert stamps[:3] == [0, 10_000_000, 20_000_000] and len(stamps) == 300
