@@ -123,16 +123,23 @@ class SimNode(Node):
         return self.count_subscribers('/sim/state') > 0 and all(
             self.count_publishers(t) > 0 for t in self._command_topics())
 
+    def _observers(self) -> list[str]:
+        """startup_subscribers still without a subscriber (e.g. the recorder's)."""
+        return [t for t in self.c.startup_subscribers if self.count_subscribers(t) == 0]
+
     def _not_connected(self) -> list[str]:
         out = [] if self.count_subscribers('/sim/state') > 0 else ['a /sim/state subscriber']
+        out += [f'a {t} subscriber' for t in self._observers()]
         return out + [f'a {t} publisher' for t in self._command_topics() if self.count_publishers(t) == 0]
 
+    def _ready(self) -> bool:
+        return (self.c.mode != 'lockstep' or self._loop_closed()) and not self._observers()
+
     def _on_startup(self) -> None:
-        if self.c.mode == 'lockstep' and not self._loop_closed() \
-                and time.monotonic() - self._t_created < self._param('startup_timeout_s'):
+        if not self._ready() and time.monotonic() - self._t_created < self._param('startup_timeout_s'):
             return
         self.startup.cancel()
-        if self.c.mode == 'lockstep' and not self._loop_closed():
+        if not self._ready():
             self.get_logger().warning(
                 f'startup_timeout_s passed without {", ".join(self._not_connected())}: starting '
                 f'anyway; each tick without all commands waits lockstep_timeout_s '

@@ -7,7 +7,9 @@ from typing import Any
 
 import numpy as np
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from cable_transport_ros.cli import ParamDoc
 
@@ -71,10 +73,16 @@ HELP_NOTES = (
 HELP_EXAMPLE = 'sim_node --ros-args --params-file ros_ws/config/sim.yaml -p duration_s:=10.0'
 
 
+STARTUP_SUBSCRIBERS = ParamDoc(
+    'startup_subscribers', [], 'Topics that must each have a subscriber before tick 0, in '
+    'either mode, at most startup_timeout_s (ct_demo: /sim/state_true, so the recorder has '
+    'subscribed and the recording starts at tick 0)', True)
+
+
 def help_docs() -> list[ParamDoc]:
     """Every parameter as ``--help`` shows it (from PARAMS: no ROS needed)."""
     return [ParamDoc(name, default, desc, ro, f'in [{rng[0]:g}, {rng[1]:g}]' if rng else '')
-            for name, default, desc, rng, ro in PARAMS]
+            for name, default, desc, rng, ro in PARAMS] + [STARTUP_SUBSCRIBERS]
 
 
 def descriptor(name: str, default: Any, description: str, rng: tuple[float, float] | None,
@@ -101,6 +109,7 @@ class SimNodeConfig:
     ground_lockstep: bool = False
     disturbed: SimConfig | None = None  # sim with the disturbance force, None = no disturbance
     disturbance_window_s: tuple[float, float] = (0.0, 0.0)
+    startup_subscribers: tuple[str, ...] = ()
 
     def sim_at(self, t: float) -> SimConfig:
         """The SimConfig of the tick starting at sim time t [s] (disturbance window)."""
@@ -113,7 +122,14 @@ def declare_parameters(node: Node) -> SimNodeConfig:
     the bad parameter)."""
     for name, default, desc, rng, ro in PARAMS:
         node.declare_parameter(name, default, descriptor(name, default, desc, rng, ro))
+    node.declare_parameter(STARTUP_SUBSCRIBERS.name, Parameter.Type.STRING_ARRAY,
+                           ParameterDescriptor(name=STARTUP_SUBSCRIBERS.name, read_only=True,
+                                               description=STARTUP_SUBSCRIBERS.description))
     get = lambda n: node.get_parameter(n).value  # noqa: E731
+    try:
+        observers = tuple(t for t in (get(STARTUP_SUBSCRIBERS.name) or []) if t)
+    except ParameterUninitializedException:
+        observers = ()
     mode = get('mode')
     if mode not in MODES:
         raise ConfigError('mode', f"must be one of {MODES}, got {mode!r}")
@@ -140,7 +156,7 @@ def declare_parameters(node: Node) -> SimNodeConfig:
     if window.shape != (2,) or window[0] > window[1]:
         raise ConfigError('disturbance_window_s', f'expected [start, end] with start <= end, got {window.tolist()}')
     return SimNodeConfig(team=team, sim=sim, mode=mode, control_period_s=steps / physics,
-                         steps_per_tick=steps, seed=int(get('seed')),
+                         steps_per_tick=steps, seed=int(get('seed')), startup_subscribers=observers,
                          ground_lockstep=bool(get('ground_lockstep')) and len(team.ground) > 0,
                          disturbed=replace(sim, force_payload_W=force) if np.any(force != 0.0) else None,
                          disturbance_window_s=(float(window[0]), float(window[1])))

@@ -49,7 +49,8 @@ def test_duration_reached_publishes_final_diagnostics_and_exits_0(ros_process):
             assert 'tick 0 goes out once /sim/state has a subscriber' in err, err
             assert 'startup_timeout_s passed without a /sim/state subscriber, a /uav0/command ' \
                    'publisher' in err, err
-            assert 'tick 0: no command from UAV [0, 1, 2, 3, 4, 5, 6, 7] within lockstep_timeout_s' in err, err
+            assert 'tick 0: no command from UAV 0, UAV 1, UAV 2, UAV 3, UAV 4, UAV 5, UAV 6, UAV 7 ' \
+                   'within lockstep_timeout_s' in err, err
         finally:
             node.destroy_node()
 
@@ -73,3 +74,30 @@ def test_bad_parameter_exits_non_zero_naming_it(ros_process):
         pytest.fail(proc.describe())
     assert rc == 2, proc.describe()
     assert 'physics_rate_hz' in proc.stderr()
+
+
+def test_tick_0_waits_for_the_startup_subscribers(ros_process):
+    """ct_demo makes tick 0 wait for the recorder (-p startup_subscribers:=[/sim/state_true]):
+    a run's recording once began at tick 117, the recorder's discovery behind the simulator.
+    Here, in real time (which otherwise starts at once), a late subscriber still gets tick 0."""
+    import time
+
+    from rclpy.node import Node
+
+    from cable_transport_msgs.msg import SystemState
+    from sim_node.qos import QOS_STATE
+
+    proc = ros_process([SIM, '--ros-args', '-p', 'mode:=realtime', '-p', 'duration_s:=0.3',
+                        '-p', 'startup_timeout_s:=60.0', '-p', 'startup_subscribers:=[/sim/state_true]'])
+    time.sleep(2.0)   # without the parameter the 0.3 s run would be over by now
+    assert proc.poll() is None, proc.describe()
+    with private_context() as ctx:
+        node = Node('late_recorder', context=ctx)
+        ticks: list[int] = []
+        node.create_subscription(SystemState, '/sim/state_true', lambda m: ticks.append(m.tick), QOS_STATE)
+        try:
+            assert spin_until(node, lambda: proc.poll() is not None and len(ticks) >= 30, 60.0), proc.describe()
+        finally:
+            node.destroy_node()
+    assert ticks[0] == 0 and ticks == sorted(ticks), ticks[:5]
+    assert proc.wait(timeout=10) == 0, proc.describe()
