@@ -40,6 +40,7 @@ from .params import HELP_EXAMPLE, HELP_NOTES, HELP_SUMMARY, declare_parameters, 
 from .qos import QOS_CLOCK, QOS_COMMAND, QOS_DIAGNOSTICS, QOS_MARKERS, QOS_STATE
 
 STARTUP_CHECK_S = 0.05   # [s, wall] period of the "is the loop closed yet" check
+STARTUP_SETTLE_S = 0.5   # [s, wall] after the startup_subscribers appeared, before tick 0
 FLUSH_S = 0.25           # [s, wall] spin after the end so the final messages go out
 TIMER_SLACK_S = 1e-3     # [s, wall] a timeout timer firing this early still counts
 
@@ -98,6 +99,7 @@ class SimNode(Node):
         period = c.control_period_s if c.mode == 'realtime' else self.gate.timeout_s
         self.timer = self.create_timer(period, self._on_timer, clock=steady, autostart=False)
         self._t_created = time.monotonic()
+        self._ready_since: float | None = None
         self.startup = self.create_timer(STARTUP_CHECK_S, self._on_startup, clock=steady)
         self.add_post_set_parameters_callback(self._on_params)
         self.get_logger().info(f'{m} UAVs, {G} ground robots, mode {c.mode}, '
@@ -136,8 +138,17 @@ class SimNode(Node):
         return (self.c.mode != 'lockstep' or self._loop_closed()) and not self._observers()
 
     def _on_startup(self) -> None:
-        if not self._ready() and time.monotonic() - self._t_created < self._param('startup_timeout_s'):
-            return
+        now = time.monotonic()
+        if not self._ready():
+            self._ready_since = None
+            if now - self._t_created < self._param('startup_timeout_s'):
+                return
+        elif self.c.startup_subscribers:
+            # the subscriber side matches our writer a little after we see it: a tick sent
+            # before that is lost to it (volatile), as a late-starting recorder lost tick 0
+            self._ready_since = self._ready_since or now
+            if now - self._ready_since < STARTUP_SETTLE_S:
+                return
         self.startup.cancel()
         if not self._ready():
             self.get_logger().warning(
