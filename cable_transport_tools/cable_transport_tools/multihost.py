@@ -292,6 +292,10 @@ def figures(s: Mapping[str, Any]) -> dict[str, Any]:
            "bytes_over_links": s.get("bytes_over_links", 0), "sim_seconds": s.get("sim_seconds"),
            "ticks": s.get("ticks"), "processes": s.get("processes"), "status": s.get("status"),
            "mode": s.get("mode")}
+    if s.get("mode") == "realtime":
+        missed = int(diag.get("realtime_missed_ticks", 0) or 0)
+        out["missed_ticks"] = missed
+        out["missed_tick_fraction"] = missed / max(1, int(s.get("ticks") or 0) + missed)
     for key in ("discovery", "links", "link_cut", "dds_env"):
         if key in s:
             out[key] = s[key]
@@ -303,7 +307,7 @@ def figures(s: Mapping[str, Any]) -> dict[str, Any]:
 def format_table(results: Mapping[str, Mapping[str, Any]]) -> str:
     """One row per run: rtf, latency median/p99, lockstep timeouts, payload error, bytes."""
     head = (f"{'run':34s} {'rtf':>5s} {'rtf of rounds':>13s} {'lat med':>8s} {'lat p99':>8s} {'timeouts':>8s} "
-            f"{'pos err':>8s} {'rot err':>8s} {'link bytes':>11s}")
+            f"{'pos err':>8s} {'rot err':>8s} {'link bytes':>11s} {'missed':>7s}")
     lines = [head, "-" * len(head)]
 
     def f(v: Any, scale: float = 1.0, nd: int = 2) -> str:
@@ -318,7 +322,8 @@ def format_table(results: Mapping[str, Mapping[str, Any]]) -> str:
         lines.append(f"{name:34s} {f(r['rtf']):>5s} {span:>13s} {f(lat.get('median'), nd=1):>8s} "
                      f"{f(lat.get('p99'), nd=1):>8s} {r.get('lockstep_timeouts', 0):>8d} "
                      f"{f(r.get('max_pos_err_m'), 1e3, 1) + ' mm':>8s} "
-                     f"{f(r.get('max_rot_err_deg'), nd=2):>8s} {r.get('bytes_over_links', 0):>11d}")
+                     f"{f(r.get('max_rot_err_deg'), nd=2):>8s} {r.get('bytes_over_links', 0):>11d} "
+                     f"{f(r.get('missed_tick_fraction'), 100, 1) + ' %' if 'missed_tick_fraction' in r else '-':>7s}")
         cut = r.get("link_cut")
         if cut and "error" not in cut:
             lines.append(
@@ -360,7 +365,8 @@ def machine() -> dict[str, Any]:
 
 
 ROUND_FIELDS = ("rtf", "latency_ms", "lockstep_timeouts", "max_pos_err_m", "max_rot_err_deg",
-                "bytes_over_links", "wall_s", "load_avg_1min_after", "status")
+                "bytes_over_links", "wall_s", "load_avg_1min_after", "status",
+                "missed_tick_fraction")
 CUT_FIELDS = ("ticks_while_down", "ticks_without_its_command",
               "ticks_without_another_uavs_command", "rejoined", "rejoin_wall_s_after_link_up",
               "safe_default_used", "payload_pos_err_max_around_cut_m",
@@ -371,7 +377,8 @@ CUT_FIELDS = ("ticks_while_down", "ticks_without_its_command",
 def measure(seconds: float, runs_dir: Path, *, realtime_cut: bool = True,
             rounds: int = 1) -> dict[str, Any]:
     """Scenario B: one host (the ordinary ct_demo graph), one namespace over UDP, across the
-    namespaces with both discovery modes, and with a 1 s link cut (lockstep, and real time).
+    namespaces with both discovery modes (lockstep), one host and across the namespaces in real
+    time, and with a 1 s link cut (lockstep, and real time).
     With ``rounds`` > 1 the runs are interleaved (every other round in reverse order, the
     machine's load drifts); each entry then holds the round with the median real-time factor
     and ``rounds``, the main figures of every round."""
@@ -397,6 +404,12 @@ def measure(seconds: float, runs_dir: Path, *, realtime_cut: bool = True,
         ("multi_host_static_peers", lambda d: run_multihost("B_pilot", d,
                                                             discovery="static_peers",
                                                             duration_s=seconds, domain_id=74)),
+        ("single_host_realtime", lambda d: run_scenario(sc, d, duration_s=seconds,
+                                                        domain_id=single_domain, mode="realtime",
+                                                        figures=False, quiet=True)),
+        ("multi_host_multicast_realtime", lambda d: run_multihost(
+            "B_pilot", d, discovery="multicast", duration_s=seconds, domain_id=77,
+            mode="realtime")),
         ("multi_host_link_cut_lockstep", lambda d: run_multihost(
             "B_pilot", d, discovery="multicast", duration_s=seconds, domain_id=75,
             cut=LinkCut("uav3", after_s=cut_at, duration_s=1.0))),

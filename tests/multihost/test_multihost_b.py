@@ -56,6 +56,16 @@ def test_b_runs_within_targets(results: dict, name: str) -> None:
         assert all(v["sent_bytes"] < 1_000_000 for v in r.get("links", {}).values())
 
 
+@pytest.mark.parametrize("name", ["single_host_realtime", "multi_host_multicast_realtime"])
+def test_b_in_real_time(results: dict, name: str) -> None:
+    """Real time (reported, not held to the lockstep targets: the 2 cores are shared)."""
+    r = results[name]
+    assert "error" not in r, r.get("error")
+    assert r["status"] == "completed" and r["mode"] == "realtime"
+    assert 0.0 <= r["missed_tick_fraction"] < 0.5
+    assert r["max_pos_err_m"] is not None and r["max_pos_err_m"] < 0.05
+
+
 def test_lockstep_link_cut_the_uav_rejoins_and_the_payload_holds(results: dict) -> None:
     r = results["multi_host_link_cut_lockstep"]
     assert "error" not in r, r.get("error")
