@@ -8,6 +8,7 @@ venv's ``fastdds shm clean``.
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import signal
@@ -53,6 +54,8 @@ def _param_text(v: object) -> str:
     if isinstance(v, float):
         return repr(v)
     if isinstance(v, str):
+        if any(c in v for c in ":,[]{}#&*!|>'\"%@`"):
+            return json.dumps(v)  # a YAML double-quoted scalar ('/sim/state:2' in a list)
         return v if v else "''"
     return str(v)
 

@@ -223,9 +223,11 @@ def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | N
     if sc.joy_script is not None:
         out.append(("joy_player", args("joy_player", [], {"use_sim_time": True,
                                                            "script": str(sc.joy_script)})))
-    # tick 0 waits for the recorder too (only it subscribes to /sim/state_true): under load a
-    # run's recording started at tick 117, the recorder's discovery behind the simulator
-    sim_params = {"startup_subscribers": ["/sim/state_true"],
+    # tick 0 waits for the recorder (only it subscribes to /sim/state_true: under load a run's
+    # recording started at tick 117) and for both /sim/state subscribers, the task-space
+    # controller and the anchor-reference node (the latter once missed tick 0 and set its
+    # formation from tick 1, which an open-loop replay from tick 0 then could not reproduce)
+    sim_params = {"startup_subscribers": ["/sim/state_true", "/sim/state:2"],
                   "mode": mode or sc.mode, "control_rate_hz": sc.control_rate_hz,
                   "duration_s": float(duration_s if duration_s is not None else sc.duration_s)}
     out.append(("sim_node", args("sim_node", _files(cfg, "sim.yaml"), sim_params)))

@@ -126,8 +126,13 @@ class SimNode(Node):
             self.count_publishers(t) > 0 for t in self._command_topics())
 
     def _observers(self) -> list[str]:
-        """startup_subscribers still without a subscriber (e.g. the recorder's)."""
-        return [t for t in self.c.startup_subscribers if self.count_subscribers(t) == 0]
+        """startup_subscribers (``TOPIC`` or ``TOPIC:N``) still without their subscribers."""
+        out = []
+        for entry in self.c.startup_subscribers:
+            topic, _, n = entry.partition(':')
+            if self.count_subscribers(topic) < int(n or 1):
+                out.append(f'{n} x {topic}' if n else topic)
+        return out
 
     def _not_connected(self) -> list[str]:
         out = [] if self.count_subscribers('/sim/state') > 0 else ['a /sim/state subscriber']

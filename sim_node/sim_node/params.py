@@ -74,9 +74,10 @@ HELP_EXAMPLE = 'sim_node --ros-args --params-file ros_ws/config/sim.yaml -p dura
 
 
 STARTUP_SUBSCRIBERS = ParamDoc(
-    'startup_subscribers', [], 'Topics that must each have a subscriber before tick 0, in '
-    'either mode, at most startup_timeout_s (ct_demo: /sim/state_true, so the recorder has '
-    'subscribed and the recording starts at tick 0)', True)
+    'startup_subscribers', [], 'Topics that must each have a subscriber (TOPIC) or N of them '
+    '(TOPIC:N) before tick 0, in either mode, at most startup_timeout_s (ct_demo: '
+    '/sim/state_true for the recorder, /sim/state:2 for the task-space controller and the '
+    'anchor-reference node, so every node gets tick 0)', True)
 
 
 def help_docs() -> list[ParamDoc]:
@@ -128,6 +129,9 @@ def declare_parameters(node: Node) -> SimNodeConfig:
     get = lambda n: node.get_parameter(n).value  # noqa: E731
     try:
         observers = tuple(t for t in (get(STARTUP_SUBSCRIBERS.name) or []) if t)
+        for entry in observers:
+            if not entry.partition(':')[2].isdigit() and ':' in entry:
+                raise ConfigError(STARTUP_SUBSCRIBERS.name, f'{entry!r}: want TOPIC or TOPIC:N')
     except ParameterUninitializedException:
         observers = ()
     mode = get('mode')

@@ -62,5 +62,6 @@ def test_ct_demo_names_uav_controllers_like_the_container_and_readme() -> None:
     cmds = dict(node_commands(sc))
     argv = cmds['uav_controller_3']
     assert argv[argv.index('-r') + 1] == '__ns:=/uav3' and '__node:=uav_controller_3' not in argv
+    assert 'startup_subscribers:=[/sim/state_true,"/sim/state:2"]' in cmds['sim_node']
     teleop = cmds['teleop_node']
     assert 'control_rate_hz:=100.0' in teleop and 'use_sim_time:=true' in teleop
