@@ -45,7 +45,7 @@ def test_definition_layout_matches_rosbag2() -> None:
         'builtin_interfaces/msg/Time', 'cable_transport_msgs/msg/BodyState',
         'geometry_msgs/msg/Accel', 'geometry_msgs/msg/Point', 'geometry_msgs/msg/Pose',
         'geometry_msgs/msg/Quaternion', 'geometry_msgs/msg/Twist', 'geometry_msgs/msg/Vector3',
-        'std_msgs/msg/Header']]
+        'geometry_msgs/msg/Wrench', 'std_msgs/msg/Header']]
     assert all(b.endswith('\n') for b in blocks[:-1])
 
 
