@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import signal
 import subprocess
+from pathlib import Path
 import sys
 import time
 
@@ -63,5 +64,19 @@ def test_signal_removes_namespaces_and_their_processes(sig: int) -> None:
         if p.poll() is None:
             p.kill()
     assert not any(ns.startswith(base) for ns in our_namespaces())
-    # the process started inside a vehicle namespace was stopped with it
-    assert subprocess.run(["kill", "-0", sleeper], capture_output=True).returncode != 0
+    # the process started inside a vehicle namespace was stopped with it (a zombie waiting to
+    # be reaped by whatever adopted it has stopped too: kill -0 still finds it)
+    assert _stopped(int(sleeper))
+
+
+def _stopped(pid: int, timeout_s: float = 5.0) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            state = Path(f"/proc/{pid}/status").read_text().split("State:")[1].split()[0]
+        except (FileNotFoundError, IndexError):
+            return True
+        if state in ("Z", "X"):
+            return True
+        time.sleep(0.1)
+    return False
