@@ -56,6 +56,7 @@ class RegressReport:
     tolerance: dict[str, float] = field(default_factory=dict)
     mode: str = ''
     overrides: dict[str, str] = field(default_factory=dict)
+    first_tick: int = 0               # first replayed state
 
     @property
     def ok(self) -> bool:
@@ -70,6 +71,10 @@ class RegressReport:
                  f'{self.tolerance["attitude_deg"]:g} deg']
         if self.overrides:
             lines.append('overrides: ' + ', '.join(f'{k}:={v}' for k, v in self.overrides.items()))
+        if self.first_tick > 0:
+            lines.append(f'the replay starts at tick {self.first_tick}: where the recording (or its '
+                         'anchor-reference node) starts; if the controllers ran before that, their '
+                         'state then is unknown and the commands may differ for that reason')
         if self.mode and self.mode != 'lockstep':
             lines.append(f'the recording is a {self.mode} run: its commands depended on timing')
         lines.append('REPRODUCED' if self.ok else
@@ -87,19 +92,23 @@ def _angle_deg(q1: Any, q2: Any) -> float:
 def _load(path: Path, duration_s: Optional[float]) -> tuple[list, list, dict]:
     """(inputs in log order: (kind, data, tick or None), recorded applied commands by tick,
     metadata)."""
-    from cable_transport_msgs.msg import SystemState, UavCommandArray
+    from cable_transport_msgs.msg import AnchorReferenceArray, SystemState, UavCommandArray
     from cable_transport_ros.cdr import codec_for
     from mcap.reader import make_reader
 
     state_dec, applied_dec = codec_for(SystemState).decode, codec_for(UavCommandArray).decode
+    first_anchor_tick: Optional[int] = None
     inputs: list[tuple[str, bytes, Optional[int]]] = []
     applied: dict[int, Any] = {}
     t0 = None
     with open(path, 'rb') as f:
         for _s, ch, msg in make_reader(f).iter_messages(
                 topics=['/sim/state', '/payload/reference', '/internal_motion',
-                        '/sim/applied_commands'], log_time_order=True):
-            if ch.topic == '/sim/applied_commands':
+                        '/sim/applied_commands', '/anchor_references'], log_time_order=True):
+            if ch.topic == '/anchor_references':
+                if first_anchor_tick is None:   # tick in the bundle's header: after it
+                    first_anchor_tick = int(codec_for(AnchorReferenceArray).decode(msg.data).tick)
+            elif ch.topic == '/sim/applied_commands':
                 a = applied_dec(msg.data)
                 applied[int(a.tick)] = a
             elif ch.topic == '/sim/state':
@@ -111,6 +120,9 @@ def _load(path: Path, duration_s: Optional[float]) -> tuple[list, list, dict]:
                 inputs.append(('state', msg.data, int(s.tick)))
             else:
                 inputs.append((ch.topic, msg.data, None))
+    if first_anchor_tick:   # the recorded anchor-reference node's first tick was not 0:
+        # it set its formation from that state; so does the replay
+        inputs = [x for x in inputs if x[0] != 'state' or x[2] >= first_anchor_tick]
     if not any(kind == 'state' for kind, _, _ in inputs):
         raise RecordingError(f'{path}: no /sim/state to replay')
     if not applied:
@@ -163,6 +175,7 @@ def regress(path: str | os.PathLike[str], *, overrides: Optional[dict[str, str]]
     rep = RegressReport(tolerance={'thrust_N': thrust_tol_N, 'attitude_deg': attitude_tol_deg},
                         mode=str((meta.get('run') or {}).get('mode') or ''), overrides=overrides)
     m = len(next(iter(applied.values())).commands)
+    rep.first_tick = next(tick for kind, _, tick in inputs if kind == 'state')
     log_dir = log_dir or Path(tempfile.mkdtemp(prefix='ct_regress_'))
     ctx = Context()
     rclpy.init(context=ctx, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
