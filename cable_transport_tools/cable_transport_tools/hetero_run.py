@@ -20,7 +20,7 @@ import yaml
 from cable_transport.errors import ConfigError
 from cable_transport.geometry import quat_to_rot, rot_to_rpy
 from cable_transport.hetero.closed_loop import team_at_plan_start
-from cable_transport.hetero.execute import PlanFollower
+from cable_transport.hetero.execute import PlanFollower, executed_phi
 from cable_transport.model import load_team
 from cable_transport.planning.planner import plan
 from cable_transport.planning.problem import CONFIG_DIR, load_problem
@@ -101,7 +101,7 @@ def hetero_summary(mcap: Path, files: HeteroFiles, figures: bool = False) -> dic
         ts = _stamp(msg.header)
         l_vec = a - p - b_L @ R.T
         n = l_vec / np.linalg.norm(l_vec, axis=1, keepdims=True)
-        phi_exec = float(np.mean(np.arccos(np.clip(n @ R[:, 2], -1.0, 1.0))))
+        phi_exec = executed_phi(b_L, p, R, a)
         t.append(ts)
         phi_err.append(abs(phi_exec - follower.formation(ts).phi))
         phis.append((phi_exec, follower.formation(ts).phi))

@@ -43,11 +43,10 @@ from cable_transport_ros.fastio import fast_publisher, fast_subscription
 from cable_transport_ros.validate import reference_problem
 
 from . import conversions as cv
-from .params import (ANCHOR_FIXED_SPECS, MODES, anchor_reference_specs,
-                     anchor_settable_specs)
+from .params import ANCHOR_FIXED_SPECS, anchor_reference_specs, anchor_settable_specs
 from .common import (subscription_qos, QOS_CONTROL, QOS_LATCHED, TOPIC_ANCHOR_ARRAY,
                      TOPIC_INTERNAL_MOTION, TOPIC_PLANNED_FORMATION, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TENSIONS,
-                     NodeHealth, ParamSpec, ReferenceTracker, TickJoin, declare_params,
+                     NodeHealth, ReferenceTracker, TickJoin, declare_params,
                      diagnostics_spec, load_team_param, node_help, on_set_validator, run_node,
                      topic_anchor_reference)
 
@@ -93,7 +92,6 @@ class AnchorReferenceNode(Node):
         self._plan = None
         if p['formation_source'] == 'planned' and p['plan_file']:
             self._plan = load_plan_file(str(p['plan_file']))
-            self._planned = (0.0, 0.0, 0.0, 0.0, self._plan.theta)
         elif p['formation_source'] == 'planned':
             fast_subscription(self, PlannedFormation, TOPIC_PLANNED_FORMATION, self._on_planned, sub_qos,
                               self.health.reject_undecodable)
@@ -181,7 +179,6 @@ class AnchorReferenceNode(Node):
         computed when the state arrives (while the task-space controller and the tension
         distributor work on the same tick): the formation N_d integrated over one control
         period (Remark 5) and Prop. 1's anchor kinematics. None if the stamp went backwards."""
-        m = self.team.m
         t = cv.stamp_to_s(msg.header.stamp)
         if self._t_prev is not None and t < self._t_prev:
             self.health.counters.dropped_stale_ticks += 1
@@ -192,7 +189,7 @@ class AnchorReferenceNode(Node):
         self._t_prev = t
         target = self.alpha_cmd if self.mode == InternalMotionMode.SHRINK_BLOOM else 0.0
         alpha_dot = 0.0
-        if self._planned is not None:
+        if self._plan is not None or self._planned is not None:
             n, ndot, nddot = self._planned_directions(t, ref)
             self.formation = FormationState(n)
             return self._anchor_msgs(msg, geo, ref, n, ndot, nddot)

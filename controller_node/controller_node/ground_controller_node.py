@@ -126,10 +126,8 @@ class GroundControllerNode(Node):
         est = cv.payload_state_from_msg(state)
         acc_c, wdot_c = commanded_acceleration(self.team, ref, est.p_W, est.R_WL, est.v_W, est.omega_W)
         acc = grasp_accelerations(self.team, est.R_WL, est.omega_W, acc_c, wdot_c)[self.j]
-        b = state.ground[self.j]
-        twist = np.array([b.twist.linear.x, b.twist.linear.y, b.twist.linear.z,
-                          b.twist.angular.x, b.twist.angular.y, b.twist.angular.z])
-        u = ground_input(self.team, self.j, h_d, acc, twist)
+        b = cv.body_from_msg(state.ground[self.j])
+        u = ground_input(self.team, self.j, h_d, acc, np.concatenate([b.v_W, b.omega_W]))
         self._pub.publish(ground_command(self.j, u, cv.copy_header(state.header), state.tick))
         self.health.counters.published += 1
 

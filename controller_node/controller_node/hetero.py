@@ -47,15 +47,7 @@ class HeteroAllocator:
         w = np.array(wrench_O, dtype=float)
         w[3:] -= np.cross(c_W, w[:3])  # about the centre of mass (paper 2's r vectors)
         s = allocate(self.hteam, self.weights, R_WL, n_W, w, t_min, t_max)
-        t_free = s.tensions
-        if s.ok:  # the same QP without the tension box
-            from cable_transport.hetero.model import grasp_matrices, wrench_generators
-
-            W = wrench_generators(n_W, self.hteam.r_a_o @ R_WL.T)
-            Q = al.q_matrix(grasp_matrices(self.hteam.r_g_o @ R_WL.T), self.weights)
-            H = al.reduced_hessian(W[None], Q, self.weights)[0]
-            t_free = np.linalg.solve(H, 2.0 * W.T @ (Q @ w))
-        return HeteroTensions(s.tensions, t_free, s.h_g, s.ok, s.residual)
+        return HeteroTensions(s.tensions, s.t_free, s.h_g, s.ok, s.residual)
 
 
 def ground_command(robot_id: int, wrench: Array, header: Any, tick: int) -> Any:

@@ -24,8 +24,8 @@ from ..planning.formation import directions_o
 from ..sim.integrator import advance, initial_state
 from ..sim.sensors import measure
 from ..sim.state import SimConfig, UavInputs
-from .execute import (PlanFollower, allocate, commanded_acceleration, grasp_accelerations, ground_inputs,
-                      hetero_team_from_team, planned_anchors)
+from .execute import (PlanFollower, allocate, commanded_acceleration, executed_phi, grasp_accelerations,
+                      ground_inputs, hetero_team_from_team, planned_anchors)
 
 Array = NDArray[np.float64]
 
@@ -97,13 +97,12 @@ def run(team: Team, follower: PlanFollower, weights: Weights, cfg: SimConfig, co
         inputs = UavInputs(mode=np.zeros(team.m, dtype=int), thrust=thrust, R_d=R_d, omega_d_B=w_d,
                            torque_B=np.zeros((team.m, 3)))
         # record the true state against the reference of this tick
-        tr = follower.reference(t)
         l_true = state.a_W - state.p_W - b_L @ state.R_WL.T
         n_true = l_true / np.linalg.norm(l_true, axis=1, keepdims=True)
         out["t"].append(t)
-        out["pos"].append(float(np.linalg.norm(tr.p_W - state.p_W)))
-        out["rot"].append(float(np.linalg.norm(so3_log(tr.R_WL @ state.R_WL.T))))
-        out["phi"].append(float(np.mean(np.arccos(np.clip(n_true @ state.R_WL[:, 2], -1.0, 1.0)))))
+        out["pos"].append(float(np.linalg.norm(ref.p_W - state.p_W)))
+        out["rot"].append(float(np.linalg.norm(so3_log(ref.R_WL @ state.R_WL.T))))
+        out["phi"].append(executed_phi(b_L, state.p_W, state.R_WL, state.a_W))
         out["phip"].append(fs.phi)
         out["tens_d"].append(split.tensions)
         if k == K - 1:

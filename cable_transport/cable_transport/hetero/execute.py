@@ -153,12 +153,14 @@ def planned_anchors(team: Team, theta: Array, ref: PayloadReference, f: Formatio
 class HeteroSplit:
     """tensions (N_a,) [N]; h_g (N_g, 6) [N, N m; world] at the contact points; ok: the box QP
     was solved (else the tensions are the clipped unconstrained answer); residual: |W t + G_g
-    h_g - h_d| [N] (0 up to rounding when ok)."""
+    h_g - h_d| [N] (0 up to rounding when ok); t_free (N_a,) [N]: the same QP without the
+    tension box (the tensions themselves when not ok)."""
 
     tensions: Array
     h_g: Array
     ok: bool
     residual: float
+    t_free: Array
 
 
 def allocate(hteam: HeteroTeam, weights: al.Weights, R_WL: Array, n_W: Array, wrench_W: Array,
@@ -172,7 +174,8 @@ def allocate(hteam: HeteroTeam, weights: al.Weights, R_WL: Array, n_W: Array, wr
     hi = hteam.bounds.t_max if t_max is None else np.asarray(t_max, dtype=float)
     ng = hteam.n_g
     if not (np.all(np.isfinite(R_WL)) and np.all(np.isfinite(n_W)) and np.all(np.isfinite(wrench_W))):
-        return HeteroSplit(0.5 * (lo + hi), np.zeros((ng, 6)), False, float("inf"))
+        mid = 0.5 * (lo + hi)
+        return HeteroSplit(mid, np.zeros((ng, 6)), False, float("inf"), mid)
     W = wrench_generators(n_W, hteam.r_a_o @ R_WL.T)
     Gg = grasp_matrices(hteam.r_g_o @ R_WL.T)
     Q = al.q_matrix(Gg, weights)
@@ -183,7 +186,16 @@ def allocate(hteam: HeteroTeam, weights: al.Weights, R_WL: Array, n_W: Array, wr
     tens = t[0, 0] if solved else np.clip(np.linalg.lstsq(H[0], -f, rcond=None)[0], lo, hi)
     hg = al.ground_wrenches(W, Gg, wrench_W, tens)
     res = float(np.linalg.norm(W @ tens + Gg @ hg - wrench_W))
-    return HeteroSplit(tens, hg.reshape(ng, 6), solved, res)
+    t_free = np.linalg.solve(H[0], -f) if solved else tens
+    return HeteroSplit(tens, hg.reshape(ng, 6), solved, res, t_free)
+
+
+def executed_phi(b_L: Array, p_W: Array, R_WL: Array, a_W: Array) -> float:
+    """The formation angle actually flown: the mean over the cables of the angle between each
+    cable (attachment ``p + R b_i`` -> UAV ``a_i``) and the object's z axis (phi of (34))."""
+    l_vec = a_W - p_W - b_L @ R_WL.T
+    n = l_vec / np.linalg.norm(l_vec, axis=1, keepdims=True)
+    return float(np.mean(np.arccos(np.clip(n @ R_WL[:, 2], -1.0, 1.0))))
 
 
 def grasp_accelerations(team: Team, R_WL: Array, omega_W: Array, acc_W: Array, omegadot_W: Array) -> Array:

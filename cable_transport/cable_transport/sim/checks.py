@@ -34,12 +34,7 @@ class SimInputError(ConfigError):
 
 
 def _array(field: str, value, shape: tuple[int, ...]) -> Array:
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise SimInputError(field, f"not numeric: {value!r}") from None
-    if a.shape != shape:
-        raise SimInputError(field, f"expected shape {shape}, got {a.shape}")
+    a = _shaped(field, value, shape)
     if not np.isfinite(a).all():
         name = field if a.ndim == 0 else f"{field}[{np.argwhere(~np.isfinite(a))[0][0]}]"
         raise SimInputError(name, "contains NaN or inf")
