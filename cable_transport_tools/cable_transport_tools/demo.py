@@ -10,6 +10,7 @@ end every process is stopped (also on Ctrl-C), shared memory is cleaned, and the
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -21,6 +22,7 @@ from typing import Callable, Mapping, Sequence
 from cable_transport.errors import ConfigError
 
 from .mcap_io import RecordingError
+from .pilot import PILOTS, Pilot, check_terminal, human, pilot_command
 from .procs import NodeProcesses, executable, raise_priority, ros_args
 from .report import format_table, report
 from .scenario import Scenario, config_dir, list_scenarios, load_scenario, node_commands
@@ -136,8 +138,14 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                  record_per_uav_topics: bool = False,
                  env_overrides: Mapping[str, str] | None = None,
                  launcher: Callable[[str, list[str]], list[str]] | None = None,
-                 extra_processes: Sequence[tuple[str, list[str]]] = ()) -> dict:
+                 extra_processes: Sequence[tuple[str, list[str]]] = (),
+                 pilot: str = "script") -> dict:
     """Run one scenario end to end; returns the summary (also written next to the MCAP).
+
+    ``pilot`` (cable_transport_tools.pilot): ``script`` plays the scenario's joy script;
+    ``keyboard`` / ``joystick`` run teleop_keyboard / joy_reader in the foreground of this
+    terminal instead (the joy script dropped, real time unless ``mode`` says otherwise), and the
+    pilot quitting ends the run (``summary["ended_by"] == "pilot"``).
 
     ``extra_processes``: (name, argv) started right before sim_node (e.g. ``ct_play`` of a
     recorded /joy, cable_transport_tools.refly).
@@ -149,6 +157,13 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     duration = float(duration_s if duration_s is not None else sc.duration_s)
     if not duration > 0.0:
         raise ConfigError("duration_s", f"must be > 0 [s], got {duration_s!r}")
+    flown = human(pilot)
+    if flown:
+        check_terminal(pilot)
+        if sc.plan is not None:
+            raise ConfigError("pilot", f"scenario {sc.name} follows a plan: it has no pilot")
+        sc = dataclasses.replace(sc, joy_script=None)
+        mode = mode or "realtime"
     runs_dir.mkdir(parents=True, exist_ok=True)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     mcap_path = runs_dir / f"{stamp}-{sc.name}.mcap"
@@ -165,7 +180,7 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     meta = {
         "scenario": sc.name, "description": sc.description, "mode": mode or sc.mode,
         "control_rate_hz": sc.control_rate_hz, "duration_s": duration, "composed": composed,
-        "processes": len(commands) + 1, "num_uavs": sc.num_uavs,
+        "processes": len(commands) + 1 + int(flown), "num_uavs": sc.num_uavs, "pilot": pilot,
         "scenario_file": str(sc.source), "params": sc.params,
         "command_lines": {name: " ".join(argv) for name, argv in commands},
     }
@@ -184,6 +199,11 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     realtime = meta["mode"] == "realtime"
     t_start = time.monotonic()
     status = "completed"
+    ended_by = "duration"
+    pilot_proc: Pilot | None = None
+    if flown and not quiet:
+        print(f"ct_demo: starting the graph ({meta['mode']}); the {pilot} pilot takes this terminal "
+              "once the controllers are up (quit it to end the run)", flush=True)
     with NodeProcesses(env, log_dir) as procs:
         try:
             progress = _Progress(env)
@@ -199,6 +219,10 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                     if missing and not quiet:
                         print(f"  {sc.name}: no publisher of {', '.join(missing)} after "
                               f"{READY_TIMEOUT_S:.0f} s; starting the simulator anyway", flush=True)
+                    if flown:  # the terminal is the pilot's from here on (no progress lines)
+                        pname, pargv = pilot_command(pilot, sc.params)
+                        pilot_proc = Pilot.start(pname, launch(pname, pargv), env)
+                        scheduling[pname] = ""
                 p = procs.start(name, launch(name, argv))
                 scheduling[name] = _schedule(name, p.pid, realtime)
             last_print, last_sim = 0.0, 0.0
@@ -206,6 +230,12 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
             while True:
                 progress.spin(0.5)
                 done = dict(procs.exited())
+                if pilot_proc is not None and pilot_proc.poll() is not None:
+                    rc = pilot_proc.poll()
+                    if rc != 0:
+                        status = f"pilot {pilot_proc.name} exited with {rc}"
+                    ended_by = "pilot"
+                    break
                 if "sim_node" in done:
                     if done["sim_node"] != 0:
                         status = f"sim_node exited with {done['sim_node']}"
@@ -219,17 +249,22 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                 if wall > timeout:
                     status = f"wall-clock timeout after {wall:.0f} s"
                     break
-                if not quiet and wall - last_print >= (1.0 if tty else 10.0):
+                if not quiet and pilot_proc is None and wall - last_print >= (1.0 if tty else 10.0):
                     print(("\r" if tty else "") + _progress_line(
                         sc.name, progress.sim_time, duration, wall, last_print, last_sim),
                         end="" if tty else "\n", flush=True)
                     last_print, last_sim = wall, progress.sim_time
-            if not quiet and tty:
+            if not quiet and tty and pilot_proc is None:
                 print()
+            if pilot_proc is not None and ended_by == "pilot" and not quiet:
+                print(f"ct_demo: the pilot ended the run at sim {progress.sim_time:.1f} s; "
+                      "stopping the graph", flush=True)
             time.sleep(0.5)  # let the recorder take the last messages
         except KeyboardInterrupt:
             status = "interrupted"
         finally:
+            if pilot_proc is not None:
+                pilot_proc.stop()  # the terminal back from raw mode before anything prints
             if progress is not None:
                 progress.close()
     if not mcap_path.is_file():
@@ -241,6 +276,8 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         summary.update(hetero_summary(mcap_path, hetero, figures=figures))
         summary["figures"] = [*summary.get("figures", []), *summary.pop("hetero_figures", [])]
     summary["status"] = status
+    summary["pilot"] = pilot
+    summary["ended_by"] = ended_by  # "duration" (sim_node finished) or "pilot" (it quit)
     # what each process was given ("nice:-10"; "" = the default policy)
     summary["scheduling"] = scheduling
     summary["wall_seconds_total"] = time.monotonic() - t_start
@@ -270,6 +307,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="re-fly a recorded pilot session: the scenario of RUN.mcap with its /joy "
                          "played by sim time instead of the joy script; prints how far the payload "
                          "trajectories are apart")
+    ap.add_argument("--pilot", choices=PILOTS, default="script",
+                    help="who flies: the scenario's joy script (default), or you from this "
+                         "terminal's keyboard (teleop_keyboard) or a gamepad (joy_reader); a human "
+                         "pilot flies in real time (unless --mode) and quitting ends the run")
     ap.add_argument("--record-per-uav-topics", action="store_true",
                     help="also record /uav*/anchor_reference and /uav*/command (their content is "
                          "in /anchor_references and /sim/applied_commands anyway)")
@@ -289,7 +330,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"ct_demo: scenario {sc.name} ({sc.description.strip()}), config {config_dir()}")
             s = run_scenario(sc, args.runs_dir, composed=args.composed, duration_s=args.duration,
                              mode=args.mode, domain_id=args.domain_id, figures=not args.no_figures,
-                             record_per_uav_topics=args.record_per_uav_topics)
+                             record_per_uav_topics=args.record_per_uav_topics, pilot=args.pilot)
     except ConfigError as exc:
         print(f"ct_demo: configuration error: {exc}", file=sys.stderr)
         return 2
@@ -307,6 +348,8 @@ def main(argv: list[str] | None = None) -> int:
               f"(planned {100 * s['uav_load_share_planned']:.2f} %)")
         print(f"  {'true cable tensions [min, max]':38s}  [{s['cable_tension_true_min_N']:.2f}, "
               f"{s['cable_tension_true_max_N']:.2f}] N (bounds {s['tension_bounds_N']})")
+    if s.get("ended_by") == "pilot":
+        print(f"  {'run ended by':38s}  the pilot ({args.pilot}), after {s['sim_seconds']:.1f} s of sim time")
     print(f"  recording: {args.runs_dir / s['file']}")
     for f in s.get("figures", []):
         print(f"  figure: {args.runs_dir / f}")
