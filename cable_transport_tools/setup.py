@@ -32,6 +32,7 @@ setup(
             'ct_play = cable_transport_tools.play:main',
             'ct_regress = cable_transport_tools.regress:main',
             'ct_plan = cable_transport_tools.plan:main',
+            'ct_export = cable_transport_tools.export:main',
         ],
     },
 )

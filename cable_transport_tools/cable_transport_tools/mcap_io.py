@@ -113,6 +113,15 @@ def read_messages(path: PathLike, topics: Iterable[str] | str | None = None,
     ``topics``: only these topics (default: all). The file must be complete (run
     ``ct_repair`` on a truncated one first).
     """
+    for topic, log_ns, _pub_ns, msg in read_records(path, topics):
+        yield topic, log_ns, msg
+
+
+def read_records(path: PathLike, topics: Iterable[str] | str | None = None,
+                 ) -> Iterator[tuple[str, int, int, Any]]:
+    """Yield ``(topic, log_time_ns, publish_time_ns, msg)`` in log-time order: what
+    :func:`read_messages` yields, with the MCAP record's publish time (ct_record: the
+    publisher's source timestamp [ns, system clock])."""
     if isinstance(topics, str):
         topics = [topics]
     topic_list = list(topics) if topics is not None else None
@@ -120,7 +129,7 @@ def read_messages(path: PathLike, topics: Iterable[str] | str | None = None,
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _schema, channel, message, decoded in reader.iter_decoded_messages(
                 topics=topic_list, log_time_order=True):
-            yield channel.topic, message.log_time, decoded
+            yield channel.topic, message.log_time, message.publish_time, decoded
 
 
 def read_metadata(path: PathLike) -> dict[str, dict[str, Any]]:
