@@ -9,6 +9,9 @@ Paper 1, eqs. (27)-(28) (core: cable_transport.control.uav). ``state_source``:
 - ``attitude``: the outer loop (27) runs here; the command carries thrust + R_d + omega_d and
   the vehicle's onboard loop (28) tracks the attitude (the simulator runs it at 1 kHz);
 - ``torque``: (28) also runs here, at the control rate; the command carries thrust + torque.
+Slack cables (core uav.py, "Slack cables"): the cable feed-forward n t_d is gated by the
+anchor reference's ``tension_measured`` (none while the cable is slack) and the outer loop is
+tilt-limited to uav.TILT_MAX_RAD, in both paths (the float path and position_control).
 
 Stale setpoint (``system_state`` only): when a state tick k arrives and the newest anchor reference is older than
 ``setpoint_timeout_s`` (sim time; before the first one: that long after the first state), the
@@ -26,17 +29,19 @@ from dataclasses import replace
 from typing import Any, Optional
 
 import numpy as np
-from cable_transport.control.uav import (AnchorSetpoint, UavState, attitude_control, position_control,
-                                         position_control_floats)
+from cable_transport.control.uav import (TILT_MAX_RAD, AnchorSetpoint, UavState, attitude_control,
+                                         position_control, position_control_floats)
 from cable_transport.geometry import quat_z_axis, rot_rows_to_quat, rot_to_rpy
 from cable_transport_msgs.msg import AnchorReference, SystemState, UavCommand
 from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
+from cable_transport_ros.validate import anchor_problem, state_problem
 
 from . import conversions as cv
-from .params import UAV_STATE_SOURCE_SPEC, uav_controller_specs, uav_id_spec, uav_settable_specs
+from .params import (CONTROL_RATE_SPEC, UAV_STATE_SOURCE_SPEC, uav_controller_specs, uav_id_spec,
+                     uav_settable_specs)
 from .common import (subscription_qos, QOS_CONTROL, TOPIC_STATE, NodeHealth, ParamSpec, TickJoin,
                      WallWatchdog, declare_params, diagnostics_spec, load_team_param,
                      node_help, on_set_validator, run_node, topic_anchor_reference, topic_uav_command)
@@ -52,7 +57,8 @@ class UavControllerNode(Node):
         self.uav = self.team.uavs[self.uav_id]
         g = self.team.gains
         self._specs = uav_settable_specs(self.team)
-        p = declare_params(self, self._specs + [diagnostics_spec(), UAV_STATE_SOURCE_SPEC])
+        p = declare_params(self, self._specs + [diagnostics_spec(), UAV_STATE_SOURCE_SPEC, CONTROL_RATE_SPEC])
+        self._rate = float(p['control_rate_hz'])
         self._from_setpoint = p['state_source'] == 'setpoint'
         self._mode = p['vehicle_mode']
         self._gains = replace(g, **{k: np.array(p[k]) for k in ('k1', 'k2', 'kp_att', 'kd_att')})
@@ -99,8 +105,9 @@ class UavControllerNode(Node):
         if not cv.is_finite_msg(msg):
             self.health.reject('nonfinite', topic_anchor_reference(self.uav_id))
             return
-        if msg.uav_id != self.uav_id:
-            self.health.reject('invalid', f'anchor reference for uav {msg.uav_id}')
+        problem = anchor_problem(msg, self.uav_id, self._rate)
+        if problem is not None:  # before the stamp, the join or a command see it
+            self.health.reject('invalid', f'{topic_anchor_reference(self.uav_id)} ({problem})')
             return
         self._sp_stamp = cv.stamp_to_s(msg.header.stamp)
         if self._from_setpoint:
@@ -108,8 +115,8 @@ class UavControllerNode(Node):
             if self._mode == 'attitude':
                 self._command_floats(msg)
                 return
-            self._command(cv.uav_state_from_body(msg.uav_state), cv.anchor_setpoint_from_msg(msg),
-                          cv.copy_header(msg.header), msg.tick)
+            self._command(cv.uav_state_from_body(msg.uav_state), _setpoint(msg), cv.copy_header(msg.header),
+                          msg.tick)
             return
         self._add('setpoint', msg)
 
@@ -118,8 +125,9 @@ class UavControllerNode(Node):
         if not cv.is_finite_msg(msg):
             self.health.reject('nonfinite', TOPIC_STATE)
             return
-        if len(msg.uavs) != self.team.m:
-            self.health.reject('invalid', f'{TOPIC_STATE} ({len(msg.uavs)} UAVs, team has {self.team.m})')
+        problem = state_problem(msg, self.team.m, self._rate)
+        if problem is not None:
+            self.health.reject('invalid', f'{TOPIC_STATE} ({problem})')
             return
         self._state_wd.feed()
         t = cv.stamp_to_s(msg.header.stamp)
@@ -149,8 +157,8 @@ class UavControllerNode(Node):
     def _on_tick(self, tick: int, msgs: dict[str, Any]) -> None:
         self._hover = None
         state = msgs['state']
-        self._command(cv.uav_state_from_body(state.uavs[self.uav_id]),
-                      cv.anchor_setpoint_from_msg(msgs['setpoint']), cv.copy_header(state.header), tick)
+        self._command(cv.uav_state_from_body(state.uavs[self.uav_id]), _setpoint(msgs['setpoint']),
+                      cv.copy_header(state.header), tick)
 
     def _command(self, us: UavState, sp: AnchorSetpoint, header: Any, tick: int) -> None:
         cmd = position_control(self.uav, self._gains, us, sp, self.team.gravity)
@@ -176,7 +184,8 @@ class UavControllerNode(Node):
         thrust, R = position_control_floats(
             uav.mass, *self._k12, (p.x, p.y, p.z), (v.x, v.y, v.z), quat_z_axis(q.w, q.x, q.y, q.z),
             (sp_p.x, sp_p.y, sp_p.z), (sp_v.x, sp_v.y, sp_v.z), (sp_a.x, sp_a.y, sp_a.z),
-            (n.x, n.y, n.z), msg.tension, 0.0, self.team.gravity, uav.thrust_min, uav.thrust_max)
+            (n.x, n.y, n.z), msg.tension, 0.0, self.team.gravity, uav.thrust_min, uav.thrust_max,
+            tension_meas=msg.tension_measured, tilt_max=TILT_MAX_RAD)
         q_d = rot_rows_to_quat(*R)
         if not (math.isfinite(thrust) and all(map(math.isfinite, q_d))):
             self.health.reject('invalid', 'computed command (non-finite)')
@@ -190,6 +199,11 @@ class UavControllerNode(Node):
         if self._hover is not None:
             return DiagnosticStatus.WARN, 'anchor reference stale: hovering in place'
         return DiagnosticStatus.OK, f'{self._mode} mode'
+
+
+def _setpoint(msg: AnchorReference) -> AnchorSetpoint:
+    """The core setpoint of an anchor reference, with its measured tension (feed-forward gate)."""
+    return replace(cv.anchor_setpoint_from_msg(msg), tension_measured=float(msg.tension_measured))
 
 
 def main(args: Optional[list[str]] = None) -> int:

@@ -163,8 +163,10 @@ def test_thrust_loss_reports_delivered_force_every_step(engine, e):
     the cable force was missing from the reported tension. Measured before the fix with this
     run: 8182 taut / 8 slack events (e = 0.3), reported - delivered up to 600 N.
 
-    (UAV 0's outer loop then keeps bouncing on its cable, a controller limit cycle that the
-    simulator only has to report truthfully; the other cables carry the payload.)"""
+    (This loop does not feed the measured tensions back to controller_tick, so UAV 0's outer
+    loop keeps bouncing on its cable: a stress case the simulator has to report truthfully; the
+    other cables carry the payload. With them fed back the team settles:
+    tests/unit/test_uav_slack_recovery.py.)"""
     team, s, rows = thrust_loss_run(engine, e)
     t = np.array([r[0] for r in rows])
     T = np.array([r[1] for r in rows])

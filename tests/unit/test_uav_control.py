@@ -82,7 +82,7 @@ def test_closed_loop_tracks_anchor_trajectory_with_cable_force():
 
 
 def test_single_uav_float_path_equals_the_batch_row():
-    from cable_transport.control.uav import position_control_batch
+    from cable_transport.control.uav import TILT_MAX_RAD, position_control_batch
 
     rng = np.random.default_rng(21)
     for k in range(400):
@@ -106,7 +106,8 @@ def test_single_uav_float_path_equals_the_batch_row():
         thrust, R_d, w_d = position_control_batch(
             np.array([uav.mass]), gains.k1, gains.k2, st.a_W[None], st.v_W[None], st.R_WB[None],
             sp.a_W[None], sp.v_W[None], sp.acc_W[None], sp.n_W[None], np.array([sp.tension]),
-            np.array([sp.yaw]), np.array([uav.thrust_min]), np.array([uav.thrust_max]), 9.81)
+            np.array([sp.yaw]), np.array([uav.thrust_min]), np.array([uav.thrust_max]), 9.81,
+            tilt_max=TILT_MAX_RAD)  # position_control's default limit (uav.py, "Slack cables")
         assert out.thrust == pytest.approx(float(thrust[0]), rel=1e-12, abs=1e-12)
         assert np.allclose(out.R_d, R_d[0], atol=1e-12)
         assert np.allclose(out.omega_d_B, w_d[0])

@@ -14,7 +14,9 @@ Design choices (documented):
   (from the measured anchors and payload pose via (1)) and payload pose: the wrench the
   payload actually feels is J_R(measured)^T t, so that is the matrix to invert in (24).
 * The cable-force feed-forward ``n_i t_d,i`` of each UAV's outer loop uses the measured cable
-  direction as well (the UAV feels ``-n_i t_i`` along the actual cable, eq. (20)).
+  direction as well (the UAV feels ``-n_i t_i`` along the actual cable, eq. (20)), and only
+  while the cable carries load: given the measured tensions, a slack cable gets none (uav.py,
+  "Slack cables"); the outer loops are tilt-limited (uav.TILT_MAX_RAD).
 * tension solver: "fast" (default, warm-started), "clarabel" (reference QP) or "pinv"
   (paper baseline lambda = 0); the pinv baseline is always returned for comparison (Fig. 4i).
   The baseline ``t = W^+ f_d`` is computed as ``W^T (W W^T)^-1 f_d`` from one Cholesky
@@ -43,7 +45,8 @@ from .._vec import cross_rows, memo
 from ..model import Team
 from . import tension as tension_mod
 from .task_space import PayloadReference, PayloadStateEstimate, TaskSpaceOutput, task_space_wrench
-from .uav import AnchorSetpoint, ThrustAttitude, UavState, attitude_control_batch, position_control_batch
+from .uav import (TILT_MAX_RAD, AnchorSetpoint, ThrustAttitude, UavState, attitude_control_batch,
+                  position_control_batch)
 
 try:  # LAPACK Cholesky without numpy.linalg's per-call overhead
     from scipy.linalg.lapack import dpocon as _dpocon
@@ -222,9 +225,16 @@ def controller_tick(
     alpha_dot: float = 0.0,
     uav_yaw: Optional[Array] = None,
     compute_torque: bool = False,
+    tension_meas: Optional[Array] = None,
+    tilt_max: Optional[float] = TILT_MAX_RAD,
 ) -> tuple[ControllerState, TickOutput]:
     """One controller tick (module docstring). mode: kin.InternalMotionMode; alpha [rad/s]
     shrink(>0)/bloom(<0) rate of (29); dt [s] tick period (advances N_d); solver in SOLVERS.
+    ``tension_meas`` (m,) [N]: the measured cable tensions of the tick (the simulator's
+    StepInfo.tension of the last tick, /sim/state's cable_tension); they gate each UAV's cable
+    feed-forward (uav.feedforward_tension: none for a slack cable); None: not gated (the
+    paper's taut cables, A2). ``tilt_max`` [rad]: tilt limit of the outer loops (uav.py,
+    "Slack cables"; None: none).
 
     With ``compute_torque`` the attitude loop is also run (UavInputs mode 1: thrust + torque).
     """
@@ -279,7 +289,7 @@ def controller_tick(
     yaw = C.zeros_m if uav_yaw is None else np.asarray(uav_yaw, dtype=float)
     thrust, R_d, w_dB = position_control_batch(
         C.mass, gains.k1, gains.k2, a_meas, v_meas, R_meas, a_d, v_d, acc_d,
-        n_meas, t_d, yaw, C.thrust_min, C.thrust_max, g,
+        n_meas, t_d, yaw, C.thrust_min, C.thrust_max, g, tension_meas=tension_meas, tilt_max=tilt_max,
     )
     torque = None
     if compute_torque:

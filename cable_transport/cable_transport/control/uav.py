@@ -30,6 +30,23 @@ frame) ::
 
 With (21) this gives ``omegadot = kp e_R - kd e_w`` (before saturation): linear error
 dynamics ``e_ddot + kd e_dot + kp e = 0`` about a fixed axis, locally for any axis.
+
+Slack cables (the paper assumes taut ones, A2). Two additions to (*), both found with the core
+closed loop after one UAV lost its thrust for 0.2 s (tests/unit/test_uav_slack_recovery.py):
+
+* The cable-force feed-forward uses ``t_ff = t_d w``, ``w = clip(t_meas / FF_ENGAGE_TENSION_N,
+  0, 1)`` with the measured tension ``t_meas`` (:func:`feedforward_tension`; none given: w = 1).
+  A slack cable pulls nothing, so ``n t_d`` was an unbalanced force (5-7 N on a 1 kg UAV) whose
+  equilibrium, ``t_d / (m k2)`` beyond the anchor reference, lies outside the cable's reach: the
+  UAV climbed into its cable and snapped it taut at ~1 m/s, the jerk knocked neighbouring
+  cables slack, and their UAVs did the same (a sustained cycle; the payload never settled).
+* The desired force is tilt-limited (:data:`TILT_MAX_RAD`, 45 deg): ``F_z`` is kept (clamped at
+  0) and the horizontal part scaled to at most ``F_z tan(tilt_max)``, as flight stacks do. With
+  the errors a fall leaves (0.1-0.3 m at k2 = 144/s^2) the unlimited law asked for 3 g
+  sideways, tilted the UAV past 80 deg (upside down at times) and it lost its height again.
+  The low-level :func:`position_control_batch` / :func:`position_control_floats` take
+  ``tilt_max=None`` (no limit, the construction above); :func:`position_control`, the
+  controller tick and the UAV node use :data:`TILT_MAX_RAD`.
 """
 
 from __future__ import annotations
@@ -47,6 +64,35 @@ from ..model import Gains, Uav
 Array = NDArray[np.float64]
 _E3 = np.array([0.0, 0.0, 1.0])
 
+#: largest tilt of the desired thrust direction from the vertical [rad] (module docstring)
+TILT_MAX_RAD: float = math.radians(45.0)
+#: measured cable tension at and above which the full feed-forward n t_d applies [N]; below it
+#: the feed-forward fades linearly to 0 (a slack cable, t_meas = 0, gets none)
+FF_ENGAGE_TENSION_N: float = 0.1
+
+
+def feedforward_tension(t_d, t_meas=None):
+    """Cable-force feed-forward of (*) [N]: ``t_d * clip(t_meas / FF_ENGAGE_TENSION_N, 0, 1)``
+    (module docstring, "Slack cables"); ``t_meas`` None: ``t_d`` (cable assumed taut, A2).
+    Floats or (m,) arrays."""
+    if t_meas is None:
+        return t_d
+    if isinstance(t_d, float) and isinstance(t_meas, float):
+        return t_d * min(max(t_meas / FF_ENGAGE_TENSION_N, 0.0), 1.0)
+    return np.asarray(t_d, dtype=float) * np.clip(np.asarray(t_meas, dtype=float) / FF_ENGAGE_TENSION_N, 0.0, 1.0)
+
+
+def _limit_tilt_rows(F: Array, tilt_max: float) -> None:
+    """In place: ``F_z = max(F_z, 0)`` and the horizontal part of each row scaled to at most
+    ``F_z tan(tilt_max)`` (module docstring)."""
+    fz = np.maximum(F[:, 2], 0.0)
+    h = np.sqrt(F[:, 0] * F[:, 0] + F[:, 1] * F[:, 1])
+    lim = fz * math.tan(tilt_max)
+    over = h > lim
+    if over.any():
+        F[over, :2] *= (lim[over] / h[over])[:, None]
+    F[:, 2] = fz
+
 
 @dataclass(frozen=True)
 class UavState:
@@ -62,7 +108,8 @@ class UavState:
 class AnchorSetpoint:
     """Anchor reference: a_W, v_W, acc_W (3,); n_W (3,) unit cable direction (B_i -> A_i);
     tension [N] desired t_d,i; yaw [rad] heading; jerk_W (3,) and yaw_rate [rad/s] optional
-    feed-forward for omega_d (default 0)."""
+    feed-forward for omega_d (default 0); tension_measured [N] the measured tension of the
+    cable, which gates the feed-forward (:func:`feedforward_tension`; None: not gated)."""
 
     a_W: Array
     v_W: Array
@@ -72,6 +119,7 @@ class AnchorSetpoint:
     yaw: float = 0.0
     jerk_W: Optional[Array] = None
     yaw_rate: float = 0.0
+    tension_measured: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -109,11 +157,17 @@ def position_control_batch(
     gravity: float = 9.81,
     jerk_d: Optional[Array] = None,
     yaw_rate: Optional[Array] = None,
+    *,
+    tension_meas: Optional[Array] = None,
+    tilt_max: Optional[float] = None,
 ) -> tuple[Array, Array, Array]:
     """Outer loop (27, corrected; module docstring) for m UAVs at once.
 
     Shapes: mass, tension, yaw, thrust_min, thrust_max (m,); k1, k2 (3,) or (m, 3); vectors
-    (m, 3); R_WB (m, 3, 3). Returns ``(thrust (m,), R_d (m, 3, 3), omega_d_B (m, 3))``.
+    (m, 3); R_WB (m, 3, 3). ``tension`` is t_d; ``tension_meas`` (m,) [N] the measured cable
+    tensions that gate its feed-forward (:func:`feedforward_tension`; None: no gate);
+    ``tilt_max`` [rad] the tilt limit (None: none). Returns ``(thrust (m,), R_d (m, 3, 3),
+    omega_d_B (m, 3))``.
     """
     F = v_d - v_W
     F *= k1
@@ -121,7 +175,9 @@ def position_control_batch(
     F += k2 * (a_d - a_W)  # y_ddot
     F[:, 2] += gravity
     F *= mass[:, None]
-    F += n_W * tension[:, None]
+    F += n_W * feedforward_tension(tension, tension_meas)[:, None]
+    if tilt_max is not None:
+        _limit_tilt_rows(F, tilt_max)
     nF = np.sqrt((F * F).sum(axis=1))
     small = nF <= 1e-12
     b3 = F / np.where(small, 1.0, nF)[:, None]
@@ -161,11 +217,12 @@ def position_control_floats(mass: float, k1: Sequence[float], k2: Sequence[float
                             a_W: Sequence[float], v_W: Sequence[float], e3_W: Sequence[float],
                             a_d_W: Sequence[float], v_d_W: Sequence[float], acc_d_W: Sequence[float],
                             n_W: Sequence[float], tension: float, yaw: float, gravity: float,
-                            thrust_min: float, thrust_max: float) -> tuple[float, tuple[float, ...]]:
+                            thrust_min: float, thrust_max: float, *, tension_meas: Optional[float] = None,
+                            tilt_max: Optional[float] = None) -> tuple[float, tuple[float, ...]]:
     """Outer loop (27): one row of :func:`position_control_batch` (no jerk / yaw-rate
     feed-forward) on plain floats: anchor position/velocity ``a_W, v_W`` [m, m/s], the body
     z axis ``e3_W`` (third column of R_WB), the setpoint, cable direction ``n_W`` and desired
-    tension [N].
+    tension [N]; ``tension_meas`` [N] and ``tilt_max`` [rad] as in the batch.
 
     Returns ``(thrust [N], R_d)`` with R_d row by row as 9 floats (columns b1, b2, b3)."""
     ax, ay, az = a_W
@@ -175,9 +232,17 @@ def position_control_floats(mass: float, k1: Sequence[float], k2: Sequence[float
     cx, cy_, cz = acc_d_W
     nx, ny, nz = n_W
     m, t = float(mass), float(tension)
+    if tension_meas is not None:
+        t = feedforward_tension(t, float(tension_meas))
     Fx = m * (k1[0] * (ux - vx) + cx + k2[0] * (dx - ax)) + nx * t
     Fy = m * (k1[1] * (uy - vy) + cy_ + k2[1] * (dy - ay)) + ny * t
     Fz = m * (k1[2] * (uz - vz) + cz + k2[2] * (dz - az) + gravity) + nz * t
+    if tilt_max is not None:  # _limit_tilt_rows on one row
+        Fz = max(Fz, 0.0)
+        h = math.sqrt(Fx * Fx + Fy * Fy)
+        lim = Fz * math.tan(tilt_max)
+        if h > lim:
+            Fx, Fy = Fx * (lim / h), Fy * (lim / h)
     nF = math.sqrt(Fx * Fx + Fy * Fy + Fz * Fz)
     if nF <= 1e-12:
         b3x, b3y, b3z = 0.0, 0.0, 1.0
@@ -199,13 +264,13 @@ def position_control_floats(mass: float, k1: Sequence[float], k2: Sequence[float
 
 
 def _position_control_floats(uav: Uav, k1: list, k2: list, state: UavState, sp: AnchorSetpoint,
-                             gravity: float) -> ThrustAttitude:
+                             gravity: float, tilt_max: Optional[float]) -> ThrustAttitude:
     """:func:`position_control_floats` on core types."""
     f = lambda a: np.asarray(a, dtype=float).tolist()  # noqa: E731
     thrust, rows = position_control_floats(
         uav.mass, k1, k2, f(state.a_W), f(state.v_W), f(np.asarray(state.R_WB, dtype=float)[:, 2]),
         f(sp.a_W), f(sp.v_W), f(sp.acc_W), f(sp.n_W), sp.tension, sp.yaw, gravity,
-        uav.thrust_min, uav.thrust_max)
+        uav.thrust_min, uav.thrust_max, tension_meas=sp.tension_measured, tilt_max=tilt_max)
     return ThrustAttitude(thrust=thrust, R_d=np.array(rows).reshape(3, 3), omega_d_B=np.zeros(3))
 
 
@@ -250,9 +315,11 @@ def attitude_control_batch(
 # single-UAV API (contract)
 # ---------------------------------------------------------------------------------------------
 def position_control(
-    uav: Uav, gains: Gains, state: UavState, sp: AnchorSetpoint, gravity: float = 9.81
+    uav: Uav, gains: Gains, state: UavState, sp: AnchorSetpoint, gravity: float = 9.81,
+    tilt_max: Optional[float] = TILT_MAX_RAD,
 ) -> ThrustAttitude:
-    """Outer loop (27), corrected: thrust and desired attitude for one UAV (module docstring).
+    """Outer loop (27), corrected: thrust and desired attitude for one UAV (module docstring),
+    feed-forward gated by ``sp.tension_measured`` (when given), tilt limited to ``tilt_max``.
 
     Without jerk / yaw-rate feed-forward (what the node sends) it runs on Python floats, the
     same arithmetic as :func:`position_control_batch` for one row (tested equal): a UAV node
@@ -261,7 +328,7 @@ def position_control(
     k1 = np.asarray(gains.k1, dtype=float)
     k2 = np.asarray(gains.k2, dtype=float)
     if sp.jerk_W is None and sp.yaw_rate == 0.0 and k1.shape == (3,) and k2.shape == (3,):
-        return _position_control_floats(uav, k1.tolist(), k2.tolist(), state, sp, gravity)
+        return _position_control_floats(uav, k1.tolist(), k2.tolist(), state, sp, gravity, tilt_max)
     jerk = None if sp.jerk_W is None else np.asarray(sp.jerk_W, dtype=float)[None]
     yr = None if sp.yaw_rate == 0.0 else np.array([sp.yaw_rate])
     thrust, R_d, w_d = position_control_batch(
@@ -271,7 +338,8 @@ def position_control(
         np.asarray(sp.v_W, dtype=float)[None], np.asarray(sp.acc_W, dtype=float)[None],
         np.asarray(sp.n_W, dtype=float)[None], np.array([sp.tension], dtype=float),
         np.array([sp.yaw], dtype=float), np.array([uav.thrust_min]), np.array([uav.thrust_max]),
-        gravity, jerk, yr,
+        gravity, jerk, yr, tilt_max=tilt_max,
+        tension_meas=None if sp.tension_measured is None else np.array([sp.tension_measured], dtype=float),
     )
     return ThrustAttitude(thrust=float(thrust[0]), R_d=R_d[0], omega_d_B=w_d[0])
 
@@ -301,5 +369,5 @@ def thrust_torque_control(
 __all__ = [
     "UavState", "AnchorSetpoint", "ThrustAttitude", "position_control", "position_control_floats",
     "attitude_control", "thrust_torque_control", "position_control_batch", "attitude_control_batch",
-    "so3_log_batch",
+    "so3_log_batch", "feedforward_tension", "TILT_MAX_RAD", "FF_ENGAGE_TENSION_N",
 ]
