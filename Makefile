@@ -44,7 +44,8 @@ COLCON_EXES := sim_node/sim_node \
                cable_transport_tools/ct_report cable_transport_tools/ct_demo \
                cable_transport_tools/ct_plan \
                cable_transport_tools/ct_info cable_transport_tools/ct_play \
-               cable_transport_tools/ct_regress cable_transport_tools/ct_export
+               cable_transport_tools/ct_regress cable_transport_tools/ct_export \
+               cable_transport_tools/ct_foxglove
 
 ABS_VENV := $(abspath $(VENV))
 # Environment of every ROS process started from here (tests add a per-session domain id).

@@ -33,6 +33,7 @@ setup(
             'ct_regress = cable_transport_tools.regress:main',
             'ct_plan = cable_transport_tools.plan:main',
             'ct_export = cable_transport_tools.export:main',
+            'ct_foxglove = cable_transport_tools.foxglove_view:main',
         ],
     },
 )
