@@ -170,7 +170,8 @@ def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | N
                   hetero: HeteroFiles | None = None) -> list[tuple[str, list[str]]]:
     """(name, argv) of every node process of the scenario, in start order (sim last)."""
     cfg = cfg or config_dir()
-    common: dict[str, Any] = {}
+    # the controllers reject messages whose stamp is not the sim time of their tick (issue 14)
+    common: dict[str, Any] = {"control_rate_hz": float(sc.control_rate_hz)}
     realtime = (mode or sc.mode) == "realtime"
     if sc.plan is not None and hetero is None:
         raise ConfigError("scenario.plan", "a planned scenario needs its plan: run it with ct_demo")

@@ -40,10 +40,10 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
-from cable_transport_ros.validate import reference_problem
+from cable_transport_ros.validate import reference_problem, state_problem, tensions_problem
 
 from . import conversions as cv
-from .params import ANCHOR_FIXED_SPECS, anchor_reference_specs, anchor_settable_specs
+from .params import ANCHOR_FIXED_SPECS, CONTROL_RATE_SPEC, anchor_reference_specs, anchor_settable_specs
 from .common import (subscription_qos, QOS_CONTROL, QOS_LATCHED, TOPIC_ANCHOR_ARRAY,
                      TOPIC_INTERNAL_MOTION, TOPIC_PLANNED_FORMATION, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TENSIONS,
                      NodeHealth, ReferenceTracker, TickJoin, declare_params,
@@ -60,7 +60,8 @@ class AnchorReferenceNode(Node):
         super().__init__(node_name, **kwargs)
         self.team = load_team_param(self)
         self._specs = anchor_settable_specs()
-        p = declare_params(self, self._specs + ANCHOR_FIXED_SPECS + [diagnostics_spec()])
+        p = declare_params(self, self._specs + ANCHOR_FIXED_SPECS + [CONTROL_RATE_SPEC, diagnostics_spec()])
+        self._rate = float(p['control_rate_hz'])
         self.mode = InternalMotionMode[p['internal_motion_mode'].upper()]
         self.alpha_cmd = float(p['alpha'])  # commanded rate of (29) [rad/s]
         self.alpha = 0.0  # applied rate, ramps toward alpha_cmd [rad/s]
@@ -122,8 +123,12 @@ class AnchorReferenceNode(Node):
         self.health.counters.dropped_stale_ticks += self._join.dropped + self._join.stale - before
 
     def _on_state(self, msg: SystemState) -> None:
-        if not cv.is_finite_msg(msg) or len(msg.uavs) != self.team.m:
-            self.health.reject('nonfinite' if not cv.is_finite_msg(msg) else 'invalid', TOPIC_STATE)
+        if not cv.is_finite_msg(msg):
+            self.health.reject('nonfinite', TOPIC_STATE)
+            return
+        problem = state_problem(msg, self.team.m, self._rate)
+        if problem is not None:  # before the formation, the stamp and the join see it
+            self.health.reject('invalid', f'{TOPIC_STATE} ({problem})')
             return
         geo = cv.measured_cable_geometry(self.team, msg)
         if not np.all(np.isfinite(geo.n_W)):
@@ -137,12 +142,13 @@ class AnchorReferenceNode(Node):
             self._add('state', msg.tick, outs)
 
     def _on_reference(self, msg: PayloadReferenceMsg) -> None:
-        problem = reference_problem(msg)  # the same test ct_report applies to a recording
+        problem = reference_problem(msg, self._rate)  # the same test ct_report applies to a recording
         if problem is not None:
             self.health.reject('nonfinite' if problem == 'nonfinite' else 'invalid',
                                f'{TOPIC_REFERENCE} ({problem})')
             return
-        self._refs.update(cv.payload_reference_from_msg(msg), cv.stamp_to_s(msg.header.stamp))
+        if not self._refs.update(cv.payload_reference_from_msg(msg), cv.stamp_to_s(msg.header.stamp)):
+            self.health.reject('invalid', f'{TOPIC_REFERENCE} (older than the one in use)')
 
     def _on_planned(self, msg: PlannedFormation) -> None:
         if not cv.is_finite_msg(msg) or len(msg.theta) != self.team.m:
@@ -169,8 +175,9 @@ class AnchorReferenceNode(Node):
         if not cv.is_finite_msg(msg):
             self.health.reject('nonfinite', TOPIC_TENSIONS)
             return
-        if len(msg.tension) != m or len(msg.cable_direction) != 3 * m:
-            self.health.reject('invalid', f'{TOPIC_TENSIONS} (sizes for m = {m})')
+        problem = tensions_problem(msg, m, self._rate)
+        if problem is not None:
+            self.health.reject('invalid', f'{TOPIC_TENSIONS} ({problem})')
             return
         self._add('tensions', msg.tick, msg)
 

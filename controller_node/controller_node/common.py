@@ -310,9 +310,14 @@ class ReferenceTracker:
         self.ref: Any = None
         self.held: Any = None
 
-    def update(self, ref: Any, stamp: float) -> None:
+    def update(self, ref: Any, stamp: float) -> bool:
+        """Use ``ref`` stamped ``stamp`` [s]; False (nothing changes) if it is older than the
+        reference in use (a reordered or replayed message must not move the pilot back)."""
+        if self.watchdog.last is not None and stamp < self.watchdog.last:
+            return False
         self.ref, self.held = ref, None
         self.watchdog.feed(stamp)
+        return True
 
     def at(self, t: float, fallback: Any = None) -> tuple[Any, bool]:
         from .conversions import extrapolate_reference, hold_reference

@@ -10,6 +10,13 @@ from cable_transport.model import Team
 from .common import TOPIC_ANCHOR_ARRAY, ParamSpec
 
 SOLVERS = ('fast', 'clarabel', 'pinv')
+
+# Messages of the simulator's clock carry tick k and stamp t_k = k / rate: with the rate known
+# a message whose stamp and tick disagree (a stamp far in the past or future, a tick that is
+# not its own) is rejected before any tick bookkeeping (cable_transport_ros.validate).
+CONTROL_RATE_SPEC = ParamSpec('control_rate_hz', 0.0, "the simulator's tick rate [Hz]: messages whose "
+                              'stamp is not the sim time of their tick are rejected (0 = not checked; '
+                              'ct_demo sets the scenario rate)', range=(0.0, 1e4), read_only=True)
 MODES = tuple(m.name.lower() for m in InternalMotionMode)
 
 
@@ -28,6 +35,7 @@ def task_space_specs(team: Team) -> list[ParamSpec]:
                   range=(0.0, 1e6)),
         ParamSpec('publish_wrench_stamped', False,
                   'also publish ~/wrench (WrenchStamped) for RViz (one more message per tick)'),
+        CONTROL_RATE_SPEC,
     ]
 
 
@@ -47,6 +55,7 @@ def tension_specs(team: Team) -> list[ParamSpec]:
                   '/ground{j}/wrench_setpoint', choices=('cables', 'hetero'), read_only=True),
         ParamSpec('hetero_weights', [0.9, 0.1], "[gamma_1, gamma_2] of paper 2's (29) in hetero mode",
                   range=(0.0, 1e6), length=2, read_only=True),
+        CONTROL_RATE_SPEC,
     ]
 
 
@@ -77,7 +86,7 @@ ANCHOR_FIXED_SPECS = [
 
 def anchor_reference_specs(team: Any = None) -> list[ParamSpec]:
     """The node's own parameters; also its ``--help``."""
-    return anchor_settable_specs() + ANCHOR_FIXED_SPECS
+    return anchor_settable_specs() + ANCHOR_FIXED_SPECS + [CONTROL_RATE_SPEC]
 
 
 def uav_id_spec(team: Team) -> ParamSpec:
@@ -107,7 +116,7 @@ UAV_STATE_SOURCE_SPEC = ParamSpec('state_source', 'setpoint', 'where the UAV sta
 
 def uav_controller_specs(team: Team) -> list[ParamSpec]:
     """The node's own parameters (defaults from ``team``); also its ``--help``."""
-    return [uav_id_spec(team), *uav_settable_specs(team), UAV_STATE_SOURCE_SPEC]
+    return [uav_id_spec(team), *uav_settable_specs(team), UAV_STATE_SOURCE_SPEC, CONTROL_RATE_SPEC]
 
 
 def container_specs(team: Team) -> list[ParamSpec]:

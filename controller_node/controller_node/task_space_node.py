@@ -27,7 +27,7 @@ from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
 from cable_transport_ros.cdr import fast_class
-from cable_transport_ros.validate import reference_problem
+from cable_transport_ros.validate import reference_problem, state_problem
 
 from . import conversions as cv
 from .params import task_space_specs
@@ -47,6 +47,7 @@ class TaskSpaceControllerNode(Node):
         p = declare_params(self, self._specs + [diagnostics_spec()])
         self._gains = replace(g, K1=np.array(p['K1']), K2=np.array(p['K2']))
         self._refs = ReferenceTracker(p['reference_timeout_s'])
+        self._rate = float(p['control_rate_hz'])
         self._state_wd = WallWatchdog(p['state_timeout_s'])
         self._first_pose: Optional[PayloadReference] = None
         self.health = NodeHealth(self, p['diagnostics_period_s'], status_fn=self._status)
@@ -74,20 +75,22 @@ class TaskSpaceControllerNode(Node):
 
     # -- inputs ---------------------------------------------------------------------------------
     def _on_reference(self, msg: PayloadReferenceMsg) -> None:
-        problem = reference_problem(msg)  # the same test ct_report applies to a recording
+        problem = reference_problem(msg, self._rate)  # the same test ct_report applies to a recording
         if problem is not None:
             self.health.reject('nonfinite' if problem == 'nonfinite' else 'invalid',
                                f'{TOPIC_REFERENCE} ({problem})')
             return
-        self._refs.update(cv.payload_reference_from_msg(msg), cv.stamp_to_s(msg.header.stamp))
+        if not self._refs.update(cv.payload_reference_from_msg(msg), cv.stamp_to_s(msg.header.stamp)):
+            self.health.reject('invalid', f'{TOPIC_REFERENCE} (older than the one in use)')
 
     def _on_state(self, msg: SystemState) -> None:
         self.health.counters.received += 1
         if not cv.is_finite_msg(msg):
             self.health.reject('nonfinite', TOPIC_STATE)
             return
-        if len(msg.uavs) != self.team.m:
-            self.health.reject('invalid', f'{TOPIC_STATE} ({len(msg.uavs)} UAVs, team has {self.team.m})')
+        problem = state_problem(msg, self.team.m, self._rate)
+        if problem is not None:
+            self.health.reject('invalid', f'{TOPIC_STATE} ({problem})')
             return
         self._state_wd.feed()
         t = cv.stamp_to_s(msg.header.stamp)

@@ -30,6 +30,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
+from cable_transport_ros.validate import task_space_problem
 
 from . import conversions as cv
 from .hetero import HeteroAllocator, ground_command
@@ -50,6 +51,7 @@ class TensionDistributorNode(Node):
         self._specs = tension_specs(self.team)
         p = declare_params(self, self._specs + [diagnostics_spec()])
         self._solver = p['solver']
+        self._rate = float(p['control_rate_hz'])
         self._t_min, self._t_max = self._bounds(p['t_min'], p['t_max'])
         self._warm: Optional[tuple[int, ...]] = None
         self._last_status = TensionStatus.OPTIMAL
@@ -101,8 +103,9 @@ class TensionDistributorNode(Node):
         if not cv.is_finite_msg(msg):
             self.health.reject('nonfinite', TOPIC_TASK_SPACE)
             return
-        if len(msg.cable_direction) != 3 * self._m:
-            self.health.reject('invalid', f'{TOPIC_TASK_SPACE} (cable_direction sizes for m = {self._m})')
+        problem = task_space_problem(msg, self._m, self._rate)
+        if problem is not None:  # before the tick bookkeeping: the valid command of the tick still counts
+            self.health.reject('invalid', f'{TOPIC_TASK_SPACE} ({problem})')
             return
         self._state_wd.feed()
         restarted = msg.tick == 0 or (self._last_tick is not None and self._last_tick - msg.tick > 16)

@@ -25,6 +25,7 @@ from cable_transport.geometry import quat_to_rot, rot_to_quat, rots_to_quats
 from cable_transport_msgs.msg import GroundCommand, UavCommand
 import std_msgs.msg as _std
 from cable_transport_ros.cdr import codec_for, fast_class
+from cable_transport_ros.validate import FORCE_LIMIT_N, WORLD_FRAME
 
 # The per-tick messages are built as light objects of the same fields (cable_transport_ros.cdr):
 # about ten times cheaper than the generated classes; sim_node publishes them through
@@ -52,8 +53,13 @@ REJECT_UNKNOWN_MODE = 'unknown_mode'
 REJECT_BAD_QUATERNION = 'bad_quaternion'
 REJECT_TOPIC_MISMATCH = 'topic_mismatch'
 REJECT_MALFORMED = 'malformed'  # bytes that do not decode as a UavCommand
+REJECT_FRAME = 'frame'            # header.frame_id is not the world frame
+REJECT_RANGE = 'range'            # thrust < 0 or beyond any vehicle's (validate.FORCE_LIMIT_N)
+REJECT_TICK_STAMP = 'tick_stamp'  # the stamp is not the sim time of the command's tick
+REJECT_FUTURE_TICK = 'future_tick'  # a tick the simulator has not published yet
 REJECT_REASONS = (REJECT_NONFINITE, REJECT_UNKNOWN_ID, REJECT_UNKNOWN_MODE, REJECT_BAD_QUATERNION,
-                  REJECT_TOPIC_MISMATCH, REJECT_MALFORMED)
+                  REJECT_TOPIC_MISMATCH, REJECT_MALFORMED, REJECT_FRAME, REJECT_RANGE,
+                  REJECT_TICK_STAMP, REJECT_FUTURE_TICK)
 
 
 # ------------------------------------------------------------------------------- quaternions
@@ -207,9 +213,14 @@ class UavRow:
     torque_B: Array
 
 
-def command_is_valid(cmd: UavCommand, m: int, topic_id: int | None = None) -> tuple[bool, str]:
+def command_is_valid(cmd: UavCommand, m: int, topic_id: int | None = None,
+                     tick_now: int | None = None, period_s: float = 0.0) -> tuple[bool, str]:
     """(ok, reason): rejects NaN/inf anywhere, uav_id >= m, uav_id != ``topic_id`` (the i of
-    the /uav{i}/command topic it came on, if given), unknown mode, zero quaternion.
+    the /uav{i}/command topic it came on, if given), unknown mode, zero quaternion, a frame
+    other than the world's, thrust outside [0, FORCE_LIMIT_N], and (when given) a tick after
+    ``tick_now`` (the newest published) or a stamp that is not the sim time of its tick
+    (k * ``period_s``, within half a period). Every check runs before the command can count
+    for its tick: a rejected message must not complete (or block) a lockstep join.
 
     ``reason`` is one of ``REJECT_REASONS`` ('' when ok). A rejected command must never
     reach the physics.
@@ -227,6 +238,16 @@ def command_is_valid(cmd: UavCommand, m: int, topic_id: int | None = None) -> tu
         return False, REJECT_UNKNOWN_MODE
     if cmd.mode == MODE_ATTITUDE and (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) < 1e-12:
         return False, REJECT_BAD_QUATERNION
+    if cmd.header.frame_id != WORLD_FRAME:
+        return False, REJECT_FRAME
+    if not 0.0 <= cmd.thrust <= FORCE_LIMIT_N:
+        return False, REJECT_RANGE
+    if tick_now is not None and cmd.tick > tick_now:
+        return False, REJECT_FUTURE_TICK
+    if period_s > 0.0:
+        stamp = cmd.header.stamp.sec + 1e-9 * cmd.header.stamp.nanosec
+        if abs(stamp / period_s - cmd.tick) > 0.5:
+            return False, REJECT_TICK_STAMP
     return True, ''
 
 

@@ -99,9 +99,35 @@ def test_ground_end_effectors_follow_the_rigid_grasp():
 def _command(**kw):
     cmd = UavCommand(tick=3, uav_id=2, mode=UavCommand.ATTITUDE, thrust=14.0,
                      attitude=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0))
+    cmd.header.frame_id = 'world'
+    cmd.header.stamp.nanosec = 30_000_000  # tick 3 at 100 Hz
     for k, v in kw.items():
         setattr(cmd, k, v)
     return cmd
+
+
+def test_frame_range_and_tick_stamp_checked_before_the_command_counts():
+    """Issue 14: every class of malformed command is rejected by the validation itself, so
+    the lockstep join never sees it (a command that passes is the only one that counts)."""
+    ok = _command()
+    assert conv.command_is_valid(ok, 8, 2, tick_now=3, period_s=0.01) == (True, '')
+    wrong_frame = _command()
+    wrong_frame.header.frame_id = 'map'
+    assert conv.command_is_valid(wrong_frame, 8) == (False, conv.REJECT_FRAME)
+    for thrust in (-1e-9, -50.0, 1e5, 1e12):
+        assert conv.command_is_valid(_command(thrust=thrust), 8) == (False, conv.REJECT_RANGE)
+    assert conv.command_is_valid(_command(thrust=0.0), 8) == (True, '')
+    # a tick the simulator has not published yet, and a stamp that is not its tick's
+    assert conv.command_is_valid(_command(tick=4), 8, tick_now=3) == (False, conv.REJECT_FUTURE_TICK)
+    assert conv.command_is_valid(_command(tick=2), 8, tick_now=3, period_s=0.01) == \
+        (False, conv.REJECT_TICK_STAMP)  # stamp 0.03 s is tick 3's
+    far = _command()
+    far.header.stamp.sec = 1_000_000
+    assert conv.command_is_valid(far, 8, tick_now=3, period_s=0.01) == (False, conv.REJECT_TICK_STAMP)
+    # half a period of rounding is tolerated
+    near = _command()
+    near.header.stamp.nanosec = 34_000_000
+    assert conv.command_is_valid(near, 8, tick_now=3, period_s=0.01) == (True, '')
 
 
 @pytest.mark.parametrize('field, value', [('thrust', math.nan), ('thrust', math.inf),
