@@ -1,8 +1,9 @@
 """Reading recordings back: decoded messages, run metadata, per-topic summary.
 
-Decoding goes through ``mcap-ros2-support`` (the ``ros2msg`` schemas embedded in the file),
-not through the installed Python message classes, so a recording stays readable without
-the ROS packages that produced it.
+Decoding goes through the ``ros2msg`` schemas embedded in the file (parsed by
+``mcap-ros2-support``, compiled to decoders by :mod:`.cdr_decode`), not through the installed
+Python message classes, so a recording stays readable without the ROS packages that produced
+it. Every tool reads messages through :func:`read_records` (or :func:`read_messages`).
 
 Metadata convention (written by ``ct_record``): MCAP metadata records are string -> string
 maps; every value is stored JSON-encoded (``json.dumps``), so numbers, lists and nested
@@ -25,7 +26,8 @@ from typing import Any, Iterable, Iterator, Mapping
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
+
+from .cdr_decode import DecoderFactory
 
 PathLike = str | os.PathLike[str]
 
@@ -108,7 +110,7 @@ def read_messages(path: PathLike, topics: Iterable[str] | str | None = None,
                   ) -> Iterator[tuple[str, int, Any]]:
     """Yield ``(topic, log_time_ns, msg)`` in log-time order.
 
-    ``msg`` is decoded from the embedded schema by mcap-ros2-support (attribute access
+    ``msg`` is decoded from the embedded schema (:mod:`.cdr_decode`; attribute access
     like the generated classes: ``msg.header.stamp.sec``; arrays are lists).
     ``topics``: only these topics (default: all). The file must be complete (run
     ``ct_repair`` on a truncated one first).

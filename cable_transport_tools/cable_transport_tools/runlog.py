@@ -1,8 +1,8 @@
 """Read a recorded run (MCAP) back into numpy arrays, with an independent reader.
 
-Decoding uses ``mcap-ros2-support`` (``mcap_ros2.reader.read_ros2_messages``), which knows
-nothing of our Python message classes: it decodes from the ``ros2msg`` schemas embedded in
-the file, so a run is checked by the same path any third-party tool takes.
+Decoding is the tools' one reading path (:func:`.mcap_io.read_records`), which knows nothing
+of our Python message classes: it decodes from the ``ros2msg`` schemas embedded in the file
+(parsed by ``mcap-ros2-support``, as any third-party tool would).
 
 Arrays are indexed by simulation tick where the topic carries one (state, tensions, anchor
 references, commands) and by message order otherwise (reference, internal motion).
@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from cable_transport_ros.validate import reference_problem
 
-from .mcap_io import read_metadata
+from .mcap_io import read_metadata, read_records
 from .mcap_io import summarize as summarize_topics
 
 Array = NDArray[np.float64]
@@ -143,8 +143,6 @@ def load_run(path: str | Path, measured: bool = False) -> RunLog:
 
     ``measured``: also decode ``/sim/state`` (the noisy states the controllers saw) into
     ``RunLog.state_meas``; the report does not need them (None otherwise)."""
-    from mcap_ros2.reader import read_ros2_messages
-
     path = Path(path)
     st_true: list[tuple[int, float, int, Any]] = []
     st_meas: list[tuple[int, float, int, Any]] = []
@@ -171,13 +169,11 @@ def load_run(path: str | Path, measured: bool = False) -> RunLog:
     counts = {t: s.message_count for t, s in summarize_topics(path).items()}
     decode = sorted(t for t in counts if (t in wanted and (measured or t != "/sim/state"))
                     or _UAV_TOPIC.match(t))
-    for m in read_ros2_messages(str(path), topics=decode):
-        topic = m.channel.topic
-        msg = m.ros_msg
+    for topic, log_ns, _pub_ns, msg in read_records(path, decode):
         if topic in ("/sim/state_true", "/sim/state"):
             if not reject(topic, state_problem(msg)):
                 rows = st_true if topic == "/sim/state_true" else st_meas
-                rows.append((int(msg.tick), _stamp(msg.header), int(m.log_time_ns), msg))
+                rows.append((int(msg.tick), _stamp(msg.header), int(log_ns), msg))
         elif topic == "/payload/reference":
             if not reject(topic, reference_problem(msg)):
                 ref.append((_stamp(msg.header), msg))
@@ -206,7 +202,7 @@ def load_run(path: str | Path, measured: bool = False) -> RunLog:
                     continue
                 anchor.setdefault(int(mt.group(1)), {})[int(msg.tick)] = np.array([p.x, p.y, p.z])
             elif mt:
-                cmd_ns.setdefault(int(msg.tick), {})[int(mt.group(1))] = int(m.log_time_ns)
+                cmd_ns.setdefault(int(msg.tick), {})[int(mt.group(1))] = int(log_ns)
     ref.sort(key=lambda r: r[0])
     ten.sort(key=lambda r: r[0])
 
