@@ -15,9 +15,13 @@ from cable_transport_ros.cli import ParamDoc
 
 from cable_transport.errors import ConfigError
 from cable_transport.model import Team, default_team, load_team
-from cable_transport.sim import SimConfig, sim_config_from_dict
+from cable_transport.sim import SimConfig, UavInputs, check_dt, sim_config_from_dict
 
 MODES = ('lockstep', 'realtime')
+# physics_rate_hz's range starts at 1 / sim.attitude_dt_max of the default gains (0.025 s);
+# declare_parameters then checks the team's own bound with sim.check_dt (dt strictly below it,
+# so 40 Hz itself is rejected there), naming physics_rate_hz
+PHYSICS_RATE_MIN_HZ = 40.0
 
 # name, default, description, (min, max) or None, read_only
 PARAMS: list[tuple[str, Any, str, tuple[float, float] | None, bool]] = [
@@ -27,7 +31,9 @@ PARAMS: list[tuple[str, Any, str, tuple[float, float] | None, bool]] = [
     ('control_rate_hz', 100.0, 'Control (tick) rate [Hz]; /clock and states every tick',
      (1.0, 2000.0), True),
     ('physics_rate_hz', 1000.0, 'Physics rate [Hz]; must be an integer multiple of '
-     'control_rate_hz (physics_steps_per_tick)', (10.0, 100000.0), True),
+     'control_rate_hz (physics_steps_per_tick) and above the stability bound of the onboard '
+     'attitude loop, 1/sim.attitude_dt_max (40 Hz for the default gains; checked with the team)',
+     (PHYSICS_RATE_MIN_HZ, 100000.0), True),
     ('duration_s', 0.0, 'Stop after this sim time [s] (final diagnostics, exit 0); 0 = forever',
      (0.0, 1e7), False),
     ('lockstep_timeout_s', 0.5, 'Lockstep: advance with the last commands after this wall '
@@ -56,6 +62,11 @@ PARAMS: list[tuple[str, Any, str, tuple[float, float] | None, bool]] = [
      'applied during disturbance_window_s', (-1e4, 1e4), True),
     ('disturbance_window_s', [0.0, 0.0], 'Sim-time window [start, end] [s] of disturbance_force',
      (0.0, 1e7), True),
+    ('thrust_loss_uav', -1, 'Fault injection: this UAV produces 0 N of thrust during '
+     'thrust_loss_window_s (its onboard attitude loop keeps running: a loss of collective thrust '
+     'only; /sim/applied_commands still shows what it was commanded); -1 = off', (-1, 1023), True),
+    ('thrust_loss_window_s', [0.0, 0.0], 'Sim-time window [start, end) [s] of thrust_loss_uav, '
+     'applied per tick (a tick starting inside it is cut)', (0.0, 1e7), True),
 ]
 
 
@@ -111,11 +122,27 @@ class SimNodeConfig:
     disturbed: SimConfig | None = None  # sim with the disturbance force, None = no disturbance
     disturbance_window_s: tuple[float, float] = (0.0, 0.0)
     startup_subscribers: tuple[str, ...] = ()
+    thrust_loss_uav: int = -1  # -1 = no thrust loss
+    thrust_loss_window_s: tuple[float, float] = (0.0, 0.0)
 
     def sim_at(self, t: float) -> SimConfig:
         """The SimConfig of the tick starting at sim time t [s] (disturbance window)."""
         lo, hi = self.disturbance_window_s
         return self.disturbed if self.disturbed is not None and lo <= t + 1e-9 < hi else self.sim
+
+    def thrust_cut_at(self, t: float) -> int:
+        """The UAV whose thrust is cut in the tick starting at sim time t [s], or -1."""
+        lo, hi = self.thrust_loss_window_s
+        return self.thrust_loss_uav if self.thrust_loss_uav >= 0 and lo <= t + 1e-9 < hi else -1
+
+    def inputs_at(self, t: float, inputs: UavInputs) -> UavInputs:
+        """``inputs`` of the tick starting at t [s] with the thrust-loss fault applied."""
+        i = self.thrust_cut_at(t)
+        if i < 0:
+            return inputs
+        thrust = np.array(inputs.thrust, dtype=float)
+        thrust[i] = 0.0
+        return replace(inputs, thrust=thrust)
 
 
 def declare_parameters(node: Node) -> SimNodeConfig:
@@ -153,13 +180,26 @@ def declare_parameters(node: Node) -> SimNodeConfig:
         'sigma_velocity': float(get('noise.velocity')),
         'sigma_attitude': float(get('noise.attitude')), 'sigma_rate': float(get('noise.rate')),
     })
+    try:
+        check_dt(team, sim)
+    except ConfigError as err:
+        raise ConfigError('physics_rate_hz', f'{physics} Hz is too slow for this team: {err}') from None
     force = np.array(get('disturbance_force'), dtype=float)
     window = np.array(get('disturbance_window_s'), dtype=float)
     if force.shape != (3,):
         raise ConfigError('disturbance_force', f'expected 3 values, got {force.shape}')
     if window.shape != (2,) or window[0] > window[1]:
         raise ConfigError('disturbance_window_s', f'expected [start, end] with start <= end, got {window.tolist()}')
+    loss_uav = int(get('thrust_loss_uav'))
+    loss = np.array(get('thrust_loss_window_s'), dtype=float)
+    if loss_uav >= team.m:
+        raise ConfigError('thrust_loss_uav', f'{loss_uav} is not a UAV of this team (0..{team.m - 1}, or -1 = off)')
+    if loss.shape != (2,) or not np.all(np.isfinite(loss)) or loss[0] > loss[1] \
+            or (loss_uav >= 0 and not loss[0] < loss[1]):
+        raise ConfigError('thrust_loss_window_s', f'expected [start, end] with start < end (start <= end '
+                          f'when thrust_loss_uav is -1), got {loss.tolist()}')
     return SimNodeConfig(team=team, sim=sim, mode=mode, control_period_s=steps / physics,
+                         thrust_loss_uav=loss_uav, thrust_loss_window_s=(float(loss[0]), float(loss[1])),
                          steps_per_tick=steps, seed=int(get('seed')), startup_subscribers=observers,
                          ground_lockstep=bool(get('ground_lockstep')) and len(team.ground) > 0,
                          disturbed=replace(sim, force_payload_W=force) if np.any(force != 0.0) else None,

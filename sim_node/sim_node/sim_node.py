@@ -1,7 +1,9 @@
-"""Entry point ``sim_node = sim_node.sim_node:main``; the node itself is in node.py."""
+"""Entry point ``sim_node = sim_node.sim_node:main``; the node is in node.py, the process
+(signals, clean stop) in runner.py."""
 import sys
 
-from .node import SimNode, main
+from .node import SimNode
+from .runner import main
 
 __all__ = ['SimNode', 'main']
 

@@ -16,7 +16,7 @@ from cable_transport_ros.cli import USE_SIM_TIME, ParamDoc
 
 from cable_transport.errors import ConfigError
 from cable_transport.geometry import rpy_to_rot
-from cable_transport.teleop.filter import FilterParams, Frame
+from cable_transport.teleop.filter import GRID_DT_MIN, GRID_DT_MIN_WORKSPACE, FilterParams, Frame
 from cable_transport.teleop.mapping import InternalMotionMode, JoyMapping
 
 _LIMIT_RANGE = (1e-6, 100.0)
@@ -43,8 +43,9 @@ _PARAMS: List[Tuple[str, Any, str, Optional[Tuple[float, float]]]] = [
      _LIMIT_RANGE),
     ("watchdog_timeout_s", 0.5, "No command for longer than this [s, node clock] -> "
      "decelerate to hold", (1e-3, 60.0)),
-    ("grid_dt_s", 0.01, "Period of the filter's fixed internal grid [s] (commands act within it)",
-     (1e-4, 1.0)),
+    ("grid_dt_s", 0.01, "Period of the filter's fixed internal grid [s] (commands act within it); "
+     f">= {GRID_DT_MIN_WORKSPACE:g} s with workspace_enabled (a tick's cost grows as 1/grid_dt_s, "
+     "as 1/grid_dt_s^2 with the box)", (GRID_DT_MIN, 1.0)),
     ("workspace_enabled", False, "Keep the reference position inside the workspace box", None),
     ("workspace_min", [-5.0, -5.0, 0.2], "Workspace box lower corner [m, world] (3)",
      (-1000.0, 1000.0)),
@@ -129,6 +130,9 @@ def declare_and_load(node: Node) -> TeleopConfig:
         node.declare_parameter(name, default, _descriptor(name, default, desc, rng))
         values[name] = node.get_parameter(name).value
         _check_range(name, values[name], rng)
+    if values["workspace_enabled"] and values["grid_dt_s"] < GRID_DT_MIN_WORKSPACE:
+        raise ConfigError("grid_dt_s", f"must be >= {GRID_DT_MIN_WORKSPACE:g} s with workspace_enabled "
+                          f"(the box's stop check costs O(1/grid_dt_s^2) per tick), got {values['grid_dt_s']}")
     fp = FilterParams(
         v_max=tuple(values["v_max"]), a_max=tuple(values["a_max"]), j_max=tuple(values["j_max"]),
         watchdog_timeout=values["watchdog_timeout_s"], grid_dt=values["grid_dt_s"],

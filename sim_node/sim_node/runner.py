@@ -1,0 +1,80 @@
+"""sim_node's process: ``--help``, rclpy without its signal handlers, spin, clean stop.
+
+SIGINT/SIGTERM: rclpy's own handlers shut the context down from their signal thread while a
+callback may still run on the spinning thread; a tick being published then failed with
+``RCLError: publisher's context is invalid`` (exit 1, 1 of 7 trials with the whole graph
+stopped at once, issue 14). Here rclpy installs no handlers: a signal asks the node to stop
+(``SimNode.stop``: no further tick, the spin returns at its next wake-up, at most
+LeanExecutor.MAX_WAIT_S later); the final diagnostics go out, and only then, on the same
+thread, is the node destroyed and the context shut down. Further signals are ignored (a
+process stopper sends SIGINT twice, then SIGTERM, then SIGKILL).
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import time
+from typing import Any
+
+import rclpy
+from cable_transport_ros.cli import answer_help
+from cable_transport_ros.executor import LeanExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
+
+from cable_transport.errors import ConfigError
+
+from .node import SimNode
+from .params import HELP_EXAMPLE, HELP_NOTES, HELP_SUMMARY, help_docs
+
+FLUSH_S = 0.25  # [s, wall] spin after the end so the final messages go out
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class _StopOnSignal:
+    """Signal handler: the first signal stops the node (or, before it exists, interrupts the
+    start-up); later ones are ignored."""
+
+    def __init__(self) -> None:
+        self.node: Any = None
+        self.signum: int | None = None
+
+    def __call__(self, signum: int, _frame: Any) -> None:
+        for s in STOP_SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
+        self.signum = signum
+        if self.node is None:
+            raise KeyboardInterrupt
+        self.node.stop(signal.Signals(signum).name)
+
+
+def main(args: list[str] | None = None) -> int:
+    if answer_help('sim_node', HELP_SUMMARY, help_docs(), args, HELP_EXAMPLE, HELP_NOTES):
+        return 0
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    handler = _StopOnSignal()
+    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
+    node, rc = None, 0
+    try:
+        node = SimNode()
+        handler.node = node
+        executor = LeanExecutor()
+        executor.add_node(node)
+        executor.spin_until_future_complete(node.finished)
+        deadline = time.monotonic() + FLUSH_S  # let DDS deliver the final state/diagnostics
+        while rclpy.ok() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=deadline - time.monotonic())
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as err:
+        print(f'sim_node: configuration error: {err}', file=sys.stderr)
+        rc = 2
+    finally:
+        for s in STOP_SIGNALS:
+            signal.signal(s, signal.SIG_IGN)  # nothing interrupts the clean-up
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for s, h in previous.items():
+            signal.signal(s, h)
+    return rc
