@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from .._vec import cross
 from ..geometry import skew
+from .layout import unpack
 from .params import SimParams
 
 Array = NDArray[np.float64]
@@ -137,8 +138,6 @@ def post_step(
 
     Returns (y, taut (m,), impulse (m,) [N s], slack_events, taut_events, residual (m,) [m]).
     """
-    from .dynamics import unpack
-
     m = P.m
     p, R, v, w, a, RB, va, wB, thr, tq = unpack(y, m)
     n, bW, phi, phid = cable_state(P, p, R, v, w, a, va)

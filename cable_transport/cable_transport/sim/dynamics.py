@@ -30,36 +30,12 @@ from numpy.typing import NDArray
 from .._vec import cross  # noqa: F401 - row-wise a x b of (k, 3) arrays; kept as dynamics.cross
 from ..geometry import skew  # noqa: F401 - kept importable as dynamics.skew
 from .cables import solve_lcp
+from .layout import pack, state_size, unpack  # noqa: F401 - the flat state, kept as dynamics.*
 from .params import SimParams
 from .state import SimConfig
 
 Array = NDArray[np.float64]
 E3 = np.array([0.0, 0.0, 1.0])
-
-
-# ---------------------------------------------------------------------------------------------
-# state vector layout: [p 3, R 9, v 3, w 3, a 3m, RB 9m, va 3m, wB 3m, thr m, tq 3m]
-# ---------------------------------------------------------------------------------------------
-def state_size(m: int) -> int:
-    return 18 + 22 * m
-
-
-def unpack(y: Array, m: int) -> tuple[Array, ...]:
-    """Views (p, R, v, w, a, RB, va, wB, thr, tq) into the flat state y."""
-    o = 18
-    a = y[o : o + 3 * m].reshape(m, 3); o += 3 * m
-    RB = y[o : o + 9 * m].reshape(m, 3, 3); o += 9 * m
-    va = y[o : o + 3 * m].reshape(m, 3); o += 3 * m
-    wB = y[o : o + 3 * m].reshape(m, 3); o += 3 * m
-    thr = y[o : o + m]; o += m
-    tq = y[o : o + 3 * m].reshape(m, 3)
-    return y[0:3], y[3:12].reshape(3, 3), y[12:15], y[15:18], a, RB, va, wB, thr, tq
-
-
-def pack(p, R, v, w, a, RB, va, wB, thr, tq) -> Array:
-    return np.concatenate(
-        [np.ravel(x) for x in (p, R, v, w, a, RB, va, wB, thr, tq)]
-    ).astype(float, copy=False)
 
 
 def _drag(v_rel: Array, c_lin: float, c_quad: float) -> Array:
