@@ -6,8 +6,14 @@ The summary is computed from the MCAP alone (read back with ``mcap-ros2-support`
   reference (``/payload/reference``) extrapolated to the state's stamp to second order, as the
   task-space controller does; orientation error = angle of ``R_d R^T`` [deg];
 - anchor error: TRUE UAV position at tick k against ``/uav{i}/anchor_reference`` of tick k;
-- tensions: desired (distributed) and the pseudoinverse baseline from ``/tensions``; slack
-  events = taut -> slack transitions of the simulated cables;
+- tensions: desired (distributed) and the pseudoinverse baseline from ``/tensions``, and the
+  simulated ones (``/sim/state_true``: the force each cable delivered over the tick); slack /
+  taut events = taut -> slack / slack -> taut transitions of the simulated cables between
+  recorded ticks, and sim_node's counters (``/sim/diagnostics``: every physics step, so a
+  bounce inside one tick counts too);
+- thrust loss (sim_node's ``thrust_loss_uav`` / ``thrust_loss_window_s``, from its
+  diagnostics): the recovery, time from the restore (the window's end) until the payload
+  position error stays under RECOVERY_BOUND_M to the end of the run (None: it does not);
 - real-time factor: sim time span / recorder receive-time span of ``/sim/state_true``, from
   the first state to the last (the start-up before tick 0 is not in it; ``ct_demo``'s progress
   lines say what they measure); latency: wall
@@ -116,6 +122,65 @@ def latencies_ms(run: RunLog) -> Array:
     return np.array(out)
 
 
+RECOVERY_BOUND_M = 5e-3  # [m] payload position error under which a run is back from a fault
+SETTLED_S = 1.0          # [s, sim] the last stretch of a run whose error says it settled
+
+
+def _int_or_none(v: str | None) -> int | None:
+    return int(v) if v is not None and v.strip().lstrip("-").isdigit() else None
+
+
+def cable_events(run: RunLog) -> dict[str, Any]:
+    """Slack/taut events and simulated tensions of the cables (module docstring)."""
+    st = run.state_true
+    out: dict[str, Any] = {"slack_events": 0, "taut_events": 0, "slack_uav_ticks": 0,
+                           "cable_tension_min_N": None, "cable_tension_max_N": None,
+                           "sim_slack_events": _int_or_none(run.sim_diagnostics.get("slack_events")),
+                           "sim_taut_events": _int_or_none(run.sim_diagnostics.get("taut_events"))}
+    if st is not None and len(st.t) > 1:
+        out["slack_events"] = int(np.sum(st.taut[:-1] & ~st.taut[1:]))
+        out["taut_events"] = int(np.sum(~st.taut[:-1] & st.taut[1:]))
+    if st is not None and len(st.t):
+        out["slack_uav_ticks"] = int(np.sum(~st.taut))
+        out["cable_tension_min_N"], out["cable_tension_max_N"] = _min(st.tension.ravel()), _max(st.tension.ravel())
+    return out
+
+
+def thrust_loss_window(run: RunLog) -> tuple[int, float, float] | None:
+    """(UAV, start [s], end [s]) of the run's thrust-loss fault, None without one."""
+    d = run.sim_diagnostics
+    try:
+        uav = int(d.get("thrust_loss_uav", "-1"))
+        lo, hi = (float(x) for x in d["thrust_loss_window_s"].split(","))
+    except (KeyError, ValueError):
+        return None
+    return (uav, lo, hi) if uav >= 0 and math.isfinite(lo) and math.isfinite(hi) else None
+
+
+def thrust_loss_recovery(run: RunLog, t: Array, e_p: Array, ok: Array,
+                         bound_m: float = RECOVERY_BOUND_M) -> dict[str, Any] | None:
+    """The run's thrust loss and the payload's recovery from it (module docstring); None
+    without a thrust loss. ``t, e_p, ok`` as from :func:`tracking_errors`."""
+    fault = thrust_loss_window(run)
+    if fault is None:
+        return None
+    uav, lo, hi = fault
+    sel = ok & np.isfinite(e_p)
+    out: dict[str, Any] = {"uav": uav, "window_s": [lo, hi], "bound_m": bound_m, "recovery_s": None,
+                           "max_err_m": _max(e_p[sel & (t >= lo - 1e-9)]),
+                           "settled_err_m": None}
+    idx = np.nonzero(sel & (t >= hi - 1e-9))[0]
+    if len(idx) == 0:
+        return out
+    bad = e_p[idx] > bound_m
+    if not bad[-1]:
+        j = np.nonzero(bad)[0]
+        out["recovery_s"] = 0.0 if len(j) == 0 else float(t[idx[j[-1] + 1]] - hi)
+    if t[idx[-1]] - t[idx[0]] >= SETTLED_S:
+        out["settled_err_m"] = _max(e_p[idx][t[idx] >= t[idx[-1]] - SETTLED_S])
+    return out
+
+
 def _max(a: Array) -> float | None:
     a = a[np.isfinite(a)] if a.size else a
     return float(a.max()) if a.size else None
@@ -138,9 +203,7 @@ def summarize(run: RunLog, warmup_s: float = 1.0) -> dict[str, Any]:
     lat = latencies_ms(run)
     sim_seconds = float(st.t[-1] - st.t[0]) if st is not None and len(st.t) > 1 else 0.0
     wall = float(st.log_ns[-1] - st.log_ns[0]) * 1e-9 if st is not None and len(st.t) > 1 else 0.0
-    slack_events = 0
-    if st is not None and len(st.t) > 1:
-        slack_events = int(np.sum(st.taut[:-1] & ~st.taut[1:]))
+    cables = cable_events(run)
     ten_sel = run.ten_t >= t0 if len(run.ten_t) else np.zeros(0, dtype=bool)
     ten = run.tension[ten_sel] if len(run.ten_t) else np.zeros((0, 0))
     base = run.tension_baseline[ten_sel] if len(run.ten_t) else np.zeros((0, 0))
@@ -176,7 +239,8 @@ def summarize(run: RunLog, warmup_s: float = 1.0) -> dict[str, Any]:
         "baseline_ticks_below_t_min": int(np.sum(np.any(base < run.t_min - 1e-9, axis=1)))
         if base.size else 0,
         "tension_status_counts": {str(int(s)): int(c) for s, c in zip(*np.unique(run.ten_status, return_counts=True))},
-        "slack_events": slack_events,
+        **cables,
+        "thrust_loss": thrust_loss_recovery(run, t, e_p, ok),
         "rtf": sim_seconds / wall if wall > 0 else None,
         "control_rate_hz": rate,
         "processes": metadata_value(run, "run", "processes"),
@@ -266,6 +330,11 @@ def write_figures(run: RunLog, prefix: Path) -> list[Path]:
         axs[2].plot(ts, 1e3 * es, lw=0.8, label=f"UAV {i}")
     axs[2].set_ylabel("anchor err. [mm]")
     axs[2].set_xlabel("sim time [s]")
+    fault = thrust_loss_window(run)
+    if fault is not None:
+        for a in axs:
+            a.axvspan(fault[1], fault[2], color="r", alpha=0.15, lw=0)
+        axs[0].set_title(f"UAV {fault[0]} without thrust in the shaded window", fontsize=9)
     if anchors:
         axs[2].legend(fontsize=6, ncol=4)
     for a in axs:
@@ -311,6 +380,23 @@ def format_table(s: dict[str, Any]) -> str:
     return "\n".join(f"  {k:<{w}}  {v}" for k, v in rows)
 
 
+def _events_text(s: dict[str, Any]) -> str:
+    """"3 / 3 between ticks, 5 / 5 in the physics steps, 21 UAV-ticks slack"."""
+    text = f"{s['slack_events']} / {s.get('taut_events', 'n/a')} between ticks"
+    if s.get("sim_slack_events") is not None:
+        text += f", {s['sim_slack_events']} / {s.get('sim_taut_events')} in the physics steps"
+    return text + (f", {s['slack_uav_ticks']} UAV-ticks slack" if s.get("slack_uav_ticks") else "")
+
+
+def _thrust_loss_text(tl: dict[str, Any]) -> str:
+    lo, hi = tl["window_s"]
+    head = f"UAV {tl['uav']} on [{lo:g}, {hi:g}) s: "
+    mm = lambda v: "n/a" if v is None else f"{1e3 * v:.2f} mm"  # noqa: E731
+    rec = (f"back under {mm(tl['bound_m'])} {tl['recovery_s']:.2f} s after the restore"
+           if tl.get("recovery_s") is not None else f"NOT back under {mm(tl['bound_m'])} by the end")
+    return head + rec + f" (max {mm(tl.get('max_err_m'))}, last {SETTLED_S:g} s {mm(tl.get('settled_err_m'))})"
+
+
 def table_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
     """(label, value text) rows of the summary table (also the HTML page and --compare)."""
 
@@ -334,7 +420,10 @@ def table_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
         ("margin to bounds", f(s["tension_margin_N"], unit=" N", nd=2)),
         ("baseline (lambda=0) min tension", f(s["baseline_tension_min_N"], unit=" N", nd=2)),
         ("baseline ticks below t_min", str(s["baseline_ticks_below_t_min"])),
-        ("slack events", str(s["slack_events"])),
+        ("slack / taut events", _events_text(s)),
+        ("simulated cable tensions [min, max]",
+         f"[{f(s.get('cable_tension_min_N'), nd=2)}, {f(s.get('cable_tension_max_N'), nd=2)}] N"),
+        *([("thrust loss", _thrust_loss_text(s["thrust_loss"]))] if s.get("thrust_loss") else []),
         ("sim diagnostics", ", ".join(f"{k} {v}" for k, v in s["sim_diagnostics"].items())),
         ("latency state->last command", f"median {f(lat.get('median'), nd=2)} ms, p99 {f(lat.get('p99'), nd=2)} ms"),
         ("rejected messages (not used)", rejected_text(s.get("rejected_messages") or {})),
