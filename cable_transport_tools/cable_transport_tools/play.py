@@ -7,10 +7,11 @@
     ct_play runs/x.mcap --rate 0                         # as fast as the subscribers take it
 
 Timing: message i goes out at t0 + (log_time_i - log_time_first) / rate (log times are the
-recorder's receive times). ``--rate 0`` publishes back to back and, every 50 messages, waits
-until the reliable subscribers' middleware has acknowledged what was sent (a subscriber whose
-KEEP_LAST queue is shorter than that and whose callbacks are slower than the player can still
-lose samples, as with ``ros2 bag play``). The CDR bytes of the file go out as they are (no decode; the message classes
+recorder's receive times). ``--rate 0`` publishes back to back and, every 400 messages, waits
+until the reliable subscribers' middleware has acknowledged what was sent (acknowledged is
+received, not processed: a subscriber whose callbacks are slower than the player loses samples
+once its KEEP_LAST queue is full, as with ``ros2 bag play``; rclpy's SingleThreadedExecutor,
+one callback per ``spin_once``, is such a subscriber for a whole demo run at depth 1000). The CDR bytes of the file go out as they are (no decode; the message classes
 are only needed to create the publishers). QoS per topic comes from the recording's
 ``offered_qos_profiles`` (reliable / transient local only if every recorded publisher was).
 Its writers send FastDDS heartbeats every 5 ms (a profile of its own, unless
@@ -45,7 +46,15 @@ from typing import Any, Optional, Sequence
 from .mcap_io import RecordingError
 from .playlist import Playlist, PlayError, Schedule, iter_raw, make_playlist, parse_remaps
 
-ACK_EVERY = 50          # --rate 0: wait for acknowledgements every this many messages
+# --rate 0: wait for acknowledgements every ACK_EVERY messages; meanwhile the writers keep the
+# last RATE0_WRITER_DEPTH (> ACK_EVERY) samples, so none is overwritten before it is acknowledged
+# (a writer's history depth is not matched against the readers'). One wait costs 10-20 ms on the
+# shared 2 cores whatever it waits for (heartbeat, the reader's response delay, CPU): every 50
+# messages, 17.3 s of a 23.6 s --rate 0 of the 118 s make-demo run (91639 messages, 1833 waits)
+# went into waiting; every 400 the same run plays in 9.1 s, everything delivered to a
+# LeanExecutor subscriber (bench/bench_tools.py).
+ACK_EVERY = 400
+RATE0_WRITER_DEPTH = 500
 ACK_TIMEOUT_S = 2.0
 WAIT_SUBSCRIBERS_S = 10.0
 
@@ -104,11 +113,11 @@ class _Keys:
         return sys.stdin.read(1) if ready else ''
 
 
-def _qos_profile(q: Any) -> Any:
+def _qos_profile(q: Any, min_depth: int = 0) -> Any:
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=q.depth,
+        history=HistoryPolicy.KEEP_LAST, depth=max(q.depth, min_depth),
         reliability=ReliabilityPolicy.RELIABLE if q.reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=(DurabilityPolicy.TRANSIENT_LOCAL if q.transient_local
                     else DurabilityPolicy.VOLATILE))
@@ -143,7 +152,7 @@ def play(node: Any, playlist: Playlist, *, rate: float = 1.0, loop: bool = False
     """
     from rosgraph_msgs.msg import Clock
 
-    pubs = [node.create_publisher(cls, t.out_topic, _qos_profile(t.qos))
+    pubs = [node.create_publisher(cls, t.out_topic, _qos_profile(t.qos, RATE0_WRITER_DEPTH if rate == 0 else 0))
             for cls, t in zip(message_classes(playlist), playlist.topics)]
     clock_pub = node.create_publisher(Clock, '/clock', 10) if clock_rate_hz > 0 else None
     report = PlayReport(published={t.out_topic: 0 for t in playlist.topics},
