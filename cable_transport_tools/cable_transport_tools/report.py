@@ -455,6 +455,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="also write a self-contained HTML page (RUN.html, A.vs.B.html)")
     ap.add_argument("--no-figures", action="store_true", help="summary only")
     ap.add_argument("--warmup", type=float, default=1.0, help="seconds excluded from maxima")
+    ap.add_argument("--animate", nargs="?", const="gif", choices=("gif", "mp4"),
+                    help="also write a 3-D animation of /sim/markers, RUN.animation.gif (or mp4, "
+                         "with ffmpeg): cable_transport_tools.animate")
     args = ap.parse_args(argv)
     if (args.mcap is None) == (args.compare is None):
         ap.error("give one RUN.mcap, or --compare A.mcap B.mcap")
@@ -468,6 +471,10 @@ def main(argv: list[str] | None = None) -> int:
                 from .compare import write_html
 
                 page = write_html(args.mcap, args.mcap.with_suffix(".html"), args.warmup)
+            if args.animate:
+                from .animate import animate
+
+                movie = animate(args.mcap, fmt=args.animate)
         except READ_ERRORS as err:
             raise damaged(args.mcap, err) from None
     except RecordingError as err:
@@ -476,6 +483,8 @@ def main(argv: list[str] | None = None) -> int:
     print(format_table(s))
     if args.html:
         print(f"  page: {page}")
+    if args.animate:
+        print(f"  animation: {movie}")
     return 0
 
 
