@@ -12,7 +12,8 @@ Scenario files live in ``ros_ws/config/scenarios/<name>.yaml`` (installed to
     mode: lockstep                 # or realtime
     joy_script: pilot_session.yaml # joy_player script, relative to the config directory
     params:                        # per-executable ROS parameters (override the YAMLs)
-      sim_node: {...}
+      sim_node: {...}              # e.g. the faults disturbance_force / disturbance_window_s,
+                                   # thrust_loss_uav / thrust_loss_window_s (C_thrust_loss)
       tension_distributor: {solver: fast}
     plan:                          # paper 2 (UAVs + ground robots): plan first, then fly it
       problem: case1               # ct_plan's case1 | case2 | a problem YAML
@@ -125,6 +126,7 @@ def load_scenario(name_or_path: str, cfg: Path | None = None) -> Scenario:
     params = d.get("params") or {}
     if not isinstance(params, dict) or not all(isinstance(v, dict) for v in params.values()):
         raise ConfigError("scenario.params", "must map executable names to parameter mappings")
+    _check_faults(params.get("sim_node") or {}, duration)
     script = d.get("joy_script")
     plan = d.get("plan")
     if plan is not None and (not isinstance(plan, dict) or "problem" not in plan
@@ -145,6 +147,23 @@ def load_scenario(name_or_path: str, cfg: Path | None = None) -> Scenario:
         team_config=str(d.get("team_config", "") or ""),
         source=path,
     )
+
+
+def _check_faults(sim: Mapping[str, Any], duration_s: float) -> None:
+    """A scenario's sim_node fault windows are [start, end] pairs that start inside the run
+    (sim_node validates the rest at start-up, naming the parameter)."""
+    for name, on in (("thrust_loss_window_s", int(sim.get("thrust_loss_uav", -1)) >= 0),
+                     ("disturbance_window_s", any(float(x) != 0.0 for x in sim.get("disturbance_force", []) or []))):
+        if name not in sim:
+            if on:
+                raise ConfigError(f"scenario.params.sim_node.{name}", "missing (the fault needs its window)")
+            continue
+        w = sim[name]
+        if not (isinstance(w, list) and len(w) == 2 and all(isinstance(x, (int, float)) for x in w)
+                and w[0] <= w[1]):
+            raise ConfigError(f"scenario.params.sim_node.{name}", f"must be [start, end] in s with start <= end, got {w!r}")
+        if on and not w[0] < duration_s:
+            raise ConfigError(f"scenario.params.sim_node.{name}", f"starts at {w[0]} s, after the run ({duration_s} s)")
 
 
 HETERO_PARAMS = {  # per executable, in planned (paper 2) runs; the scenario's params override
