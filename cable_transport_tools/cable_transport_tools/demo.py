@@ -24,6 +24,7 @@ from cable_transport.errors import ConfigError
 from .mcap_io import RecordingError
 from .pilot import PILOTS, Pilot, check_terminal, human, pilot_command
 from .procs import NodeProcesses, executable, raise_priority, ros_args
+from .supervise import POLICIES, Supervisor, finish_recording
 from .report import format_table, report
 from .scenario import Scenario, config_dir, list_scenarios, load_scenario, node_commands
 
@@ -90,6 +91,7 @@ class _Progress:
         self.node.create_subscription(DiagnosticArray, "/sim/diagnostics", self._on_diag, qos)
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
+        self._params = None  # sim_node's parameter client (hold_sim), made when first needed
 
     def _on_diag(self, msg) -> None:  # noqa: ANN001 - diagnostic_msgs/DiagnosticArray
         for status in msg.status:
@@ -107,6 +109,28 @@ class _Progress:
             if (not missing and waited >= min_s) or waited >= timeout_s:
                 return missing
             self.spin(0.05)
+
+    def hold_sim(self, on: bool, timeout_s: float = 5.0) -> bool:
+        """Set sim_node's ``hold`` parameter (lockstep: no tick advances while on); True if it
+        took effect within ``timeout_s`` [s, wall]."""
+        from rclpy.parameter import Parameter
+        from rclpy.parameter_client import AsyncParameterClient
+
+        if self._params is None:
+            self._params = AsyncParameterClient(self.node, "sim_node")
+        if not self._params.services_are_ready():
+            self.spin(0.1)
+            if not self._params.services_are_ready():
+                return False
+        future = self._params.set_parameters([Parameter("hold", Parameter.Type.BOOL, on)])
+        end = time.monotonic() + timeout_s
+        while not future.done() and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+        return future.done() and all(r.successful for r in future.result().results)
+
+    def subscription_endpoints(self, topic: str) -> set:
+        """The subscriptions of ``topic`` in the graph (endpoint gids)."""
+        return {tuple(i.endpoint_gid) for i in self.node.get_subscriptions_info_by_topic(topic)}
 
     def spin(self, seconds: float) -> None:
         end = time.monotonic() + seconds
@@ -139,7 +163,8 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                  env_overrides: Mapping[str, str] | None = None,
                  launcher: Callable[[str, list[str]], list[str]] | None = None,
                  extra_processes: Sequence[tuple[str, list[str]]] = (),
-                 pilot: str = "script") -> dict:
+                 pilot: str = "script", on_failure: str = "restart",
+                 monitor: Callable[[NodeProcesses, float], None] | None = None) -> dict:
     """Run one scenario end to end; returns the summary (also written next to the MCAP).
 
     ``pilot`` (cable_transport_tools.pilot): ``script`` plays the scenario's joy script;
@@ -149,6 +174,10 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
 
     ``extra_processes``: (name, argv) started right before sim_node (e.g. ``ct_play`` of a
     recorded /joy, cable_transport_tools.refly).
+
+    ``on_failure`` (cable_transport_tools.supervise): what a process that dies mid-run gets,
+    ``restart`` or ``stop``; ``monitor(procs, sim_time)`` is called after every spin of the
+    run loop (the fault-injection suite kills and stops processes from it).
 
     ``env_overrides`` go into every process's environment after the defaults (localhost
     discovery); ``launcher(name, argv)`` returns the argv actually started, right before each
@@ -193,7 +222,10 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
     rec_params: dict = {"output": str(mcap_path), "metadata_file": str(meta_file)}
     if not record_per_uav_topics:
         rec_params["exclude"] = PER_UAV_TOPICS
-    rec_argv = [executable("ct_record"), *ros_args(rec_params)]
+    def recorder_argv(output: Path) -> list[str]:
+        return [executable("ct_record"), *ros_args({**rec_params, "output": str(output)})]
+
+    rec_argv = recorder_argv(mcap_path)
     progress = None
     scheduling: dict[str, str] = {}
     realtime = meta["mode"] == "realtime"
@@ -205,10 +237,16 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         print(f"ct_demo: starting the graph ({meta['mode']}); the {pilot} pilot takes this terminal "
               "once the controllers are up (quit it to end the run)", flush=True)
     with NodeProcesses(env, log_dir) as procs:
+        launch = launcher or (lambda _name, argv: argv)
+        supervisor = Supervisor(procs, {}, mcap_path, lambda out: launch("ct_record", recorder_argv(out)),
+                                on_failure, say=(lambda _t: None) if quiet else
+                                (lambda text: print(text, file=sys.stderr, flush=True)))
         try:
             progress = _Progress(env)
-            launch = launcher or (lambda _name, argv: argv)
-            p = procs.start("ct_record", launch("ct_record", rec_argv))
+            supervisor.hold = None if realtime else progress.hold_sim
+            supervisor.subscribers, supervisor.spin = progress.subscription_endpoints, progress.spin
+            supervisor.argv["ct_record"] = launch("ct_record", rec_argv)
+            p = procs.start("ct_record", supervisor.argv["ct_record"])
             scheduling["ct_record"] = _schedule("ct_record", p.pid, realtime)
             for name, argv in commands:
                 if name == "sim_node":
@@ -223,27 +261,24 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                         pname, pargv = pilot_command(pilot, sc.params)
                         pilot_proc = Pilot.start(pname, launch(pname, pargv), env)
                         scheduling[pname] = ""
-                p = procs.start(name, launch(name, argv))
+                supervisor.argv[name] = launch(name, argv)
+                p = procs.start(name, supervisor.argv[name])
                 scheduling[name] = _schedule(name, p.pid, realtime)
             last_print, last_sim = 0.0, 0.0
             tty = sys.stdout.isatty()
             while True:
                 progress.spin(0.5)
-                done = dict(procs.exited())
+                if monitor is not None:
+                    monitor(procs, progress.sim_time)
                 if pilot_proc is not None and pilot_proc.poll() is not None:
                     rc = pilot_proc.poll()
                     if rc != 0:
                         status = f"pilot {pilot_proc.name} exited with {rc}"
                     ended_by = "pilot"
                     break
-                if "sim_node" in done:
-                    if done["sim_node"] != 0:
-                        status = f"sim_node exited with {done['sim_node']}"
-                    break
-                crashed = {k: v for k, v in done.items() if v != 0}
-                if crashed:
-                    name = next(iter(crashed))
-                    status = f"{name} exited with {crashed[name]}:\n{procs.log_tail(name)}"
+                ended = supervisor.poll(progress.sim_time)
+                if ended is not None:
+                    status = ended
                     break
                 wall = time.monotonic() - t_start
                 if wall > timeout:
@@ -269,7 +304,9 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
                 progress.close()
     if not mcap_path.is_file():
         raise RuntimeError(f"run {sc.name}: no recording was written ({status}); logs in {log_dir}")
+    recording = finish_recording(mcap_path, supervisor.parts, supervisor.say)
     summary = report(mcap_path, figures=figures)
+    summary["supervisor"] = {**supervisor.summary(), "recording": recording}
     if hetero is not None:
         from .hetero_run import hetero_summary
 
@@ -311,6 +348,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="who flies: the scenario's joy script (default), or you from this "
                          "terminal's keyboard (teleop_keyboard) or a gamepad (joy_reader); a human "
                          "pilot flies in real time (unless --mode) and quitting ends the run")
+    ap.add_argument("--on-failure", choices=POLICIES, default="restart",
+                    help="a process that dies mid-run: restart it (a recorder into the next part "
+                         "file, joined at the end) or stop the run; the summary is written either way")
     ap.add_argument("--record-per-uav-topics", action="store_true",
                     help="also record /uav*/anchor_reference and /uav*/command (their content is "
                          "in /anchor_references and /sim/applied_commands anyway)")
@@ -330,7 +370,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"ct_demo: scenario {sc.name} ({sc.description.strip()}), config {config_dir()}")
             s = run_scenario(sc, args.runs_dir, composed=args.composed, duration_s=args.duration,
                              mode=args.mode, domain_id=args.domain_id, figures=not args.no_figures,
-                             record_per_uav_topics=args.record_per_uav_topics, pilot=args.pilot)
+                             record_per_uav_topics=args.record_per_uav_topics, pilot=args.pilot,
+                             on_failure=args.on_failure)
     except ConfigError as exc:
         print(f"ct_demo: configuration error: {exc}", file=sys.stderr)
         return 2

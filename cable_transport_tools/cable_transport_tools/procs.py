@@ -90,6 +90,30 @@ class NodeProcesses:
         self.procs.append(_Proc(name, p, log))
         return p
 
+    def forget(self, name: str) -> None:
+        """Drop the exited process(es) called ``name`` (their exit was handled)."""
+        for p in [p for p in self.procs if p.name == name and p.popen.poll() is not None]:
+            p.log.close()
+            self.procs.remove(p)
+
+    def restart(self, name: str, argv: Sequence[str]) -> subprocess.Popen:
+        """Start ``name`` again after it exited; its log file goes on (a line marks the restart)."""
+        self.forget(name)
+        log = open(self.log_dir / f"{name}.log", "ab")
+        log.write(f"\n--- restarted by the supervisor at {time.strftime('%H:%M:%S')} ---\n".encode())
+        log.flush()
+        p = subprocess.Popen(list(argv), env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                             stdin=subprocess.DEVNULL, start_new_session=True)
+        self.procs.append(_Proc(name, p, log))
+        return p
+
+    def pid(self, name: str) -> int | None:
+        """The pid of the running process called ``name`` (None if none runs)."""
+        for p in self.procs:
+            if p.name == name and p.popen.poll() is None:
+                return p.popen.pid
+        return None
+
     def exited(self) -> list[tuple[str, int]]:
         """Processes that have exited, with their return codes."""
         return [(p.name, p.popen.returncode) for p in self.procs if p.popen.poll() is not None]

@@ -45,6 +45,7 @@ class RepairReport:
     metadata: int = 0
     attachments: int = 0
     messages: dict[str, int] = dataclasses.field(default_factory=dict)   # per topic
+    first_log_time_ns: int = 0
     last_log_time_ns: int = 0
 
     @property
@@ -81,57 +82,63 @@ class _CountingReader:
         return True
 
 
-def repair(src: PathLike, dst: PathLike, compression: str = 'zstd') -> RepairReport:
-    """Copy every complete record of ``src`` into a new valid MCAP file ``dst``.
+class _Copier:
+    """Copies the complete records of one or more MCAP streams into one Writer. Schemas and
+    channels are identified by their content, so the same topic recorded in two files (a
+    recorder restarted into a new file) becomes one channel; identical metadata records are
+    written once."""
 
-    Raises:
-        ValueError: ``src`` and ``dst`` are the same file, or ``src`` is not an MCAP file
-            (bad or missing magic).
-    """
-    src, dst = Path(src), Path(dst)
-    if dst.exists() and src.resolve() == dst.resolve():
-        raise ValueError('output must differ from input (use --in-place)')
-    report = RepairReport(input=str(src), output=str(dst), bytes_total=src.stat().st_size)
-    comp = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
-            'none': CompressionType.NONE}[compression]
-    schema_map: dict[int, int] = {}
-    channel_map: dict[int, int] = {}
-    channel_topic: dict[int, str] = {}
-    pending_channels: dict[int, Channel] = {}
-    with open(src, 'rb') as f_in, open(dst, 'wb') as f_out:
+    def __init__(self, writer: Writer) -> None:
+        self.writer = writer
+        self.started = False
+        self._schemas: dict[tuple, int] = {}
+        self._channels: dict[tuple, int] = {}
+        self._metadata: set[tuple] = set()
+
+    def start(self, profile: str = 'ros2', library: str = '') -> None:
+        if not self.started:
+            lib = f'{library} (repaired by ct_repair)' if library else 'ct_repair'
+            self.writer.start(profile=profile, library=lib)
+            self.started = True
+
+    def copy(self, f_in: IO[bytes], report: RepairReport) -> None:
+        """Every complete record of ``f_in`` (stops at the first incomplete one, said in
+        ``report.stop_reason``)."""
         counting = _CountingReader(f_in)
         reader = StreamReader(counting,  # type: ignore[arg-type]
                               skip_magic=False, validate_crcs=False)
-        writer = Writer(f_out, compression=comp)
-        started = False
-
-        def start(profile: str = 'ros2', library: str = '') -> None:
-            nonlocal started
-            if not started:
-                lib = f'{library} (repaired by ct_repair)' if library else 'ct_repair'
-                writer.start(profile=profile, library=lib)
-                started = True
+        schema_map: dict[int, int] = {}
+        channel_map: dict[int, int] = {}
+        channel_topic: dict[int, str] = {}
+        pending_channels: dict[int, Channel] = {}
+        writer = self.writer
 
         def register_channel(ch: Channel) -> None:
-            channel_map[ch.id] = writer.register_channel(
-                topic=ch.topic, message_encoding=ch.message_encoding,
-                schema_id=schema_map.get(ch.schema_id, 0), metadata=dict(ch.metadata))
+            sid = schema_map.get(ch.schema_id, 0)
+            key = (ch.topic, ch.message_encoding, sid, tuple(sorted(ch.metadata.items())))
+            if key not in self._channels:
+                self._channels[key] = writer.register_channel(
+                    topic=ch.topic, message_encoding=ch.message_encoding, schema_id=sid,
+                    metadata=dict(ch.metadata))
+            channel_map[ch.id] = self._channels[key]
             channel_topic[ch.id] = ch.topic
             report.messages.setdefault(ch.topic, 0)
             report.channels += 1
 
-        records = reader.records
         try:
-            for record in records:
+            for record in reader.records:
                 report.bytes_recovered = counting.pos
                 if isinstance(record, Header):
-                    start(record.profile, record.library)
+                    self.start(record.profile, record.library)
                     continue
-                start()
+                self.start()
                 if isinstance(record, Schema):
                     if record.id not in schema_map and record.id != 0:
-                        schema_map[record.id] = writer.register_schema(
-                            name=record.name, encoding=record.encoding, data=record.data)
+                        key = (record.name, record.encoding, bytes(record.data))
+                        if key not in self._schemas:
+                            self._schemas[key] = writer.register_schema(
+                                name=record.name, encoding=record.encoding, data=record.data)
+                        schema_map[record.id] = self._schemas[key]
                         report.schemas += 1
                         for ch_id in [c for c, ch in pending_channels.items()
                                       if ch.schema_id == record.id]:
@@ -152,8 +159,13 @@ def repair(src: PathLike, dst: PathLike, compression: str = 'zstd') -> RepairRep
                                        sequence=record.sequence)
                     report.messages[channel_topic[record.channel_id]] += 1
                     report.last_log_time_ns = max(report.last_log_time_ns, record.log_time)
+                    if not report.first_log_time_ns or record.log_time < report.first_log_time_ns:
+                        report.first_log_time_ns = record.log_time
                 elif isinstance(record, Metadata):
-                    writer.add_metadata(record.name, dict(record.metadata))
+                    key = (record.name, tuple(sorted(record.metadata.items())))
+                    if key not in self._metadata:
+                        self._metadata.add(key)
+                        writer.add_metadata(record.name, dict(record.metadata))
                     report.metadata += 1
                 elif isinstance(record, Attachment):
                     writer.add_attachment(create_time=record.create_time,
@@ -167,12 +179,52 @@ def repair(src: PathLike, dst: PathLike, compression: str = 'zstd') -> RepairRep
             # Anything from here on is the incomplete tail (a truncated chunk can also fail
             # inside the decompressor with its own exception type).
             report.stop_reason = f'{type(err).__name__}: {err}' if str(err) else type(err).__name__
-        if not started:
+
+
+_COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4, 'none': CompressionType.NONE}
+
+
+def repair(src: PathLike, dst: PathLike, compression: str = 'zstd') -> RepairReport:
+    """Copy every complete record of ``src`` into a new valid MCAP file ``dst``.
+
+    Raises:
+        ValueError: ``src`` and ``dst`` are the same file, or ``src`` is not an MCAP file
+            (bad or missing magic).
+    """
+    return join([src], dst, compression)[0]
+
+
+def join(parts: list[PathLike], dst: PathLike, compression: str = 'zstd') -> list[RepairReport]:
+    """Every complete record of each of ``parts`` (complete or truncated), in order, into one
+    valid MCAP file ``dst`` (e.g. the files of a recorder that was restarted after it died);
+    one RepairReport per part.
+
+    Raises:
+        ValueError: ``dst`` is one of the parts, or a part is not an MCAP file.
+    """
+    dst = Path(dst)
+    srcs = [Path(p) for p in parts]
+    if dst.exists() and any(p.resolve() == dst.resolve() for p in srcs):
+        raise ValueError('output must differ from input (use --in-place)')
+    reports = []
+    with open(dst, 'wb') as f_out:
+        copier = _Copier(Writer(f_out, compression=_COMPRESSION[compression]))
+        for src in srcs:
+            report = RepairReport(input=str(src), output=str(dst), bytes_total=src.stat().st_size)
+            with open(src, 'rb') as f_in:
+                copier.copy(f_in, report)
+            if report.bytes_recovered == 0 and not report.was_complete and not report.message_count:
+                if not copier.started or len(srcs) == 1:
+                    f_out.close()
+                    dst.unlink(missing_ok=True)
+                    raise ValueError(f'{src} is not an MCAP file ({report.stop_reason})')
+            reports.append(report)
+        if not copier.started:
             f_out.close()
             dst.unlink(missing_ok=True)
-            raise ValueError(f'{src} is not an MCAP file ({report.stop_reason})')
-        writer.finish()
-    return report
+            raise ValueError(f'{srcs[0]} is not an MCAP file')
+        copier.writer.finish()
+    return reports
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -69,6 +69,8 @@ class SimNode(Node):
             self, c.mode == 'lockstep', [f'/uav{i}/command' for i in range(m)]
             + [f'/ground{j}/command' for j in range(G_lock)], c.startup_subscribers, time.monotonic())
         self.startup = self.create_timer(STARTUP_CHECK_S, self._on_startup, clock=steady)
+        self.held = bool(self.get_parameter('hold').value)
+        self._advance_on_release: float | None = None  # latency of a tick completed while held
         self.add_post_set_parameters_callback(self._on_params)
         self.get_logger().info(f'{m} UAVs, {G} ground robots, mode {c.mode}, '
                                f'{c.steps_per_tick} physics steps per tick')
@@ -128,6 +130,8 @@ class SimNode(Node):
             self.rt.fired(now)
             self._advance(latency_s=self.rt_latency.take())
             self.rt.work_done(time.monotonic() - now)
+        elif self.held:
+            return  # hold: the open tick waits, uncounted (released in _on_params)
         elif self.gate.expired(now + TIMER_SLACK_S):
             self.gate.count_timeout()
             m = self.team.m
@@ -142,10 +146,33 @@ class SimNode(Node):
         for p in params:
             if p.name == 'command_timeout_s':
                 self.table.command_timeout_s = float(p.value)
+            elif p.name == 'hold':
+                self._set_hold(bool(p.value))
             elif p.name == 'lockstep_timeout_s':
                 self.gate.timeout_s = float(p.value)
                 if self.c.mode == 'lockstep':
                     self.timer.timer_period_ns = int(p.value * 1e9)
+
+    def _set_hold(self, held: bool) -> None:
+        if held == self.held:
+            return
+        self.held = held
+        self.get_logger().info(f'hold {"on: no tick advances" if held else "released"} at tick {self.tick}')
+        if held or self.c.mode != 'lockstep':
+            return
+        if self._advance_on_release is not None:
+            latency, self._advance_on_release = self._advance_on_release, None
+            self._advance(latency_s=latency)
+        elif self.gate.tick is not None:  # the open tick's timeout starts again from now
+            self.gate.opened_at = time.monotonic()
+            self.timer.reset()
+
+    def _complete(self, latency_s: float) -> None:
+        """Every command of the open tick arrived: advance, or after the hold."""
+        if self.held and self.c.mode == 'lockstep':
+            self._advance_on_release = latency_s
+            return
+        self._advance(latency_s=latency_s)
 
     def _on_command(self, topic_id: int, msg: UavCommand) -> None:
         ok, reason = conv.command_is_valid(msg, self.team.m, topic_id, self.tick, self.c.control_period_s)
@@ -158,7 +185,7 @@ class SimNode(Node):
         self.last_cmd[msg.uav_id] = msg
         if self.c.mode == 'lockstep':
             if self.gate.arrive(msg.uav_id, msg.tick):
-                self._advance(latency_s=time.monotonic() - self._t_state_pub)
+                self._complete(time.monotonic() - self._t_state_pub)
         else:
             self.rt_latency.arrived(msg.tick, msg.uav_id, time.monotonic())
 
@@ -175,7 +202,7 @@ class SimNode(Node):
         self.ground_wrench[msg.robot_id] = w
         if self.c.mode == 'lockstep' and self.c.ground_lockstep \
                 and self.gate.arrive(self.team.m + msg.robot_id, msg.tick):
-            self._advance(latency_s=time.monotonic() - self._t_state_pub)
+            self._complete(time.monotonic() - self._t_state_pub)
 
     def _advance(self, latency_s: float = -1.0) -> None:
         """Apply the commands of the open tick for one control period; ``latency_s`` [s, wall]:

@@ -40,6 +40,9 @@ PARAMS: list[tuple[str, Any, str, tuple[float, float] | None, bool]] = [
      'time [s] without all commands of the tick (counted)', (1e-3, 600.0), False),
     ('command_timeout_s', 0.1, 'A UAV without a new command for this sim time [s] gets the '
      'safe default (hover thrust, level attitude)', (0.0, 600.0), False),
+    ('hold', False, 'Lockstep: while true no tick advances (no timeout is counted; the tick '
+     'whose commands all arrived meanwhile advances on release). ct_demo holds the simulator '
+     'while it restarts a recorder that died, so no tick goes unrecorded', None, False),
     ('noise.position', 0.0, 'Measurement noise sigma of positions [m] (/sim/state)', (0.0, 10.0), True),
     ('noise.velocity', 0.0, 'Measurement noise sigma of velocities [m/s]', (0.0, 10.0), True),
     ('noise.attitude', 0.0, 'Measurement noise sigma of attitudes [rad]', (0.0, 3.0), True),
