@@ -170,9 +170,13 @@ def export(path: PathLike, topics: Sequence[str] = ("*",), fmt: str = "csv",
         _check_encodings(src, chosen)
         flatten = flatten_csv if fmt == "csv" else flatten_nested
         rows: dict[str, list[dict[str, Any]]] = {t: [] for t in chosen}
-        for topic, log_ns, pub_ns, msg in read_records(src, chosen):
+        # file order (the cheaper read), then each topic sorted by log time (stable: ties stay
+        # in file order, as the mcap reader's log-time order has them)
+        for topic, log_ns, pub_ns, msg in read_records(src, chosen, log_time_order=False):
             row = {"log_time_ns": log_ns, "publish_time_ns": pub_ns}
             rows[topic].append(flatten(msg, "", row))
+        for r in rows.values():
+            r.sort(key=lambda row: row["log_time_ns"])
     except RecordingError:
         raise
     except McapROS2DecodeError as err:  # a ros2msg schema text it cannot parse or apply

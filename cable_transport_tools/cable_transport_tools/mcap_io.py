@@ -120,18 +120,94 @@ def read_messages(path: PathLike, topics: Iterable[str] | str | None = None,
 
 
 def read_records(path: PathLike, topics: Iterable[str] | str | None = None,
-                 ) -> Iterator[tuple[str, int, int, Any]]:
+                 log_time_order: bool = True) -> Iterator[tuple[str, int, int, Any]]:
     """Yield ``(topic, log_time_ns, publish_time_ns, msg)`` in log-time order: what
     :func:`read_messages` yields, with the MCAP record's publish time (ct_record: the
-    publisher's source timestamp [ns, system clock])."""
+    publisher's source timestamp [ns, system clock]).
+
+    ``log_time_order=False``: in the order of the file instead (ct_record writes in the order
+    it received; cheaper: the reader's merge by log time was a third of ct_report's reading
+    of the make-demo run)."""
     if isinstance(topics, str):
         topics = [topics]
     topic_list = list(topics) if topics is not None else None
+    if not log_time_order:
+        yield from _records_in_file_order(path, topic_list)
+        return
     with open(path, 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _schema, channel, message, decoded in reader.iter_decoded_messages(
                 topics=topic_list, log_time_order=True):
             yield channel.topic, message.log_time, message.publish_time, decoded
+
+
+_CHUNK_HEAD = struct.Struct('<BQQQQI')      # opcode, length, start, end, uncompressed size, crc
+_RECORD_HEAD = struct.Struct('<BQ')         # opcode, length
+_MESSAGE_HEAD = struct.Struct('<HIQQ')      # channel id, sequence, log time, publish time
+_MESSAGE_OP = 0x05
+
+
+def _records_in_file_order(path: PathLike, topics: list[str] | None
+                           ) -> Iterator[tuple[str, int, int, Any]]:
+    """:func:`read_records` in file order through the summary's chunk index: chunks that
+    hold none of the wanted channels are not read, and message records are split with one
+    ``struct`` call each (the ``mcap`` reader parses every record of every chunk into objects).
+    A file without a chunk index goes through the ``mcap`` reader."""
+    with open(path, 'rb') as stream:
+        summary = make_reader(stream).get_summary()
+        if summary is None or not summary.chunk_indexes:
+            reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+            for _s, channel, message, decoded in reader.iter_decoded_messages(
+                    topics=topics, log_time_order=False):
+                yield channel.topic, message.log_time, message.publish_time, decoded
+            return
+        factory = DecoderFactory()
+        wanted: dict[int, tuple[str, Any]] = {}
+        for cid, ch in summary.channels.items():
+            if topics is None or ch.topic in topics:
+                dec = factory.decoder_for(ch.message_encoding, summary.schemas.get(ch.schema_id))
+                if dec is None:
+                    raise McapError(f'no decoder for topic {ch.topic} ({ch.message_encoding})')
+                wanted[cid] = (ch.topic, dec)
+        for ci in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+            if not any(cid in wanted for cid in ci.message_index_offsets):
+                continue
+            stream.seek(ci.chunk_start_offset)
+            raw = stream.read(ci.chunk_length)
+            op, _ln, _t0, _t1, size, _crc = _CHUNK_HEAD.unpack_from(raw, 0)
+            pos = _CHUNK_HEAD.size
+            (clen,) = struct.unpack_from('<I', raw, pos)
+            compression = raw[pos + 4:pos + 4 + clen].decode()
+            pos += 4 + clen
+            (dlen,) = struct.unpack_from('<Q', raw, pos)
+            data = raw[pos + 8:pos + 8 + dlen]
+            if op != 0x06 or len(data) != dlen:
+                raise McapError(f'bad chunk record at offset {ci.chunk_start_offset}')
+            buf = _decompress(compression, data, size)
+            pos, end = 0, len(buf)
+            while pos < end:
+                rop, rlen = _RECORD_HEAD.unpack_from(buf, pos)
+                body = pos + 9
+                if rop == _MESSAGE_OP:
+                    cid, _seq, log_ns, pub_ns = _MESSAGE_HEAD.unpack_from(buf, body)
+                    hit = wanted.get(cid)
+                    if hit is not None:
+                        yield hit[0], log_ns, pub_ns, hit[1](buf[body + 22:body + rlen])
+                pos = body + rlen
+
+
+def _decompress(compression: str, data: bytes, size: int) -> bytes:
+    if compression == '':
+        return data
+    if compression == 'zstd':
+        import zstandard
+
+        return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
+    if compression == 'lz4':
+        import lz4.frame
+
+        return lz4.frame.decompress(data)
+    raise McapError(f'unsupported chunk compression {compression!r}')
 
 
 def read_metadata(path: PathLike) -> dict[str, dict[str, Any]]:

@@ -169,7 +169,8 @@ def load_run(path: str | Path, measured: bool = False) -> RunLog:
     counts = {t: s.message_count for t, s in summarize_topics(path).items()}
     decode = sorted(t for t in counts if (t in wanted and (measured or t != "/sim/state"))
                     or _UAV_TOPIC.match(t))
-    for topic, log_ns, _pub_ns, msg in read_records(path, decode):
+    # file order: everything below is keyed or sorted by tick or stamp afterwards
+    for topic, log_ns, _pub_ns, msg in read_records(path, decode, log_time_order=False):
         if topic in ("/sim/state_true", "/sim/state"):
             if not reject(topic, state_problem(msg)):
                 rows = st_true if topic == "/sim/state_true" else st_meas

@@ -106,3 +106,39 @@ def test_big_endian_and_cut_payloads() -> None:
         dec(le[:9])
     with pytest.raises(McapROS2DecodeError):
         compile_decoder('pkg/msg/Nope', 'foo_msgs/Bar b\n')  # a type the text does not define
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none', 'unindexed'])
+def test_file_order_reading_is_the_mcap_readers(tmp_path, compression) -> None:
+    """mcap_io.read_records(..., log_time_order=False) reads chunks itself (skipping those
+    without a wanted channel): the same messages in the same order as the mcap reader."""
+    import io
+
+    from mcap.writer import CompressionType
+    from mcap.writer import Writer as McapWriter
+
+    from cable_transport_tools.mcap_io import read_records
+
+    path = tmp_path / f'{compression}.mcap'
+    kind = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4}.get(compression, CompressionType.NONE)
+    with open(path, 'wb') as f:
+        w = Writer(f if compression != 'unindexed' else io.BytesIO(), chunk_size=2048, compression=kind)
+        if compression == 'unindexed':  # no chunks, no chunk index: the mcap reader's path
+            w._writer = McapWriter(f, use_chunking=False)
+            w._writer.start(profile='ros2', library='test')
+        state = w.register_msgdef('rosgraph_msgs/msg/Clock', schemas.message_definition('rosgraph_msgs/msg/Clock'))
+        joy = w.register_msgdef('sensor_msgs/msg/Joy', schemas.message_definition('sensor_msgs/msg/Joy'))
+        for k in range(400):
+            w.write_message('/clock', state, {'clock': {'sec': k, 'nanosec': 3}}, log_time=10 * k, publish_time=k)
+            if k % 3 == 0:
+                w.write_message('/joy', joy, {'header': {'frame_id': 'j' * (k % 5)}, 'axes': [0.1] * (k % 4)},
+                                log_time=10 * k + 5, publish_time=k)
+        w.finish()
+    with open(path, 'rb') as f:
+        ref = [(ch.topic, m.log_time, m.publish_time, _plain(d)) for _s, ch, m, d in make_reader(
+            f, decoder_factories=[ReferenceFactory()]).iter_decoded_messages(
+                topics=['/joy'], log_time_order=False)]
+    got = [(t, lt, pt, _plain(d)) for t, lt, pt, d in read_records(path, ['/joy'], log_time_order=False)]
+    assert len(ref) == 134 and got == ref
+    both = list(read_records(path, None, log_time_order=False))
+    assert len(both) == 534 and sorted(x[1] for x in both) == [x[1] for x in read_records(path)]
