@@ -6,8 +6,10 @@ callback may still run on the spinning thread; a tick being published then faile
 stopped at once, issue 14). Here rclpy installs no handlers: a signal asks the node to stop
 (``SimNode.stop``: no further tick, the spin returns at its next wake-up, at most
 LeanExecutor.MAX_WAIT_S later); the final diagnostics go out, and only then, on the same
-thread, is the node destroyed and the context shut down. Further signals are ignored (a
-process stopper sends SIGINT twice, then SIGTERM, then SIGKILL).
+thread, is the node destroyed and the context shut down. Further signals are ignored by the
+same handler (a process stopper sends SIGINT twice, then SIGTERM, then SIGKILL); it stays
+installed to the end: switching to SIG_IGN inside it made CPython print "Signal 15 ignored due
+to race condition" with a traceback when the next signal was already on its way.
 """
 from __future__ import annotations
 
@@ -33,15 +35,16 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 class _StopOnSignal:
     """Signal handler: the first signal stops the node (or, before it exists, interrupts the
-    start-up); later ones are ignored."""
+    start-up); later ones, and any once ``closing`` is set, are ignored."""
 
     def __init__(self) -> None:
         self.node: Any = None
         self.signum: int | None = None
+        self.closing = False
 
     def __call__(self, signum: int, _frame: Any) -> None:
-        for s in STOP_SIGNALS:
-            signal.signal(s, signal.SIG_IGN)
+        if self.signum is not None or self.closing:
+            return
         self.signum = signum
         if self.node is None:
             raise KeyboardInterrupt
@@ -53,7 +56,8 @@ def main(args: list[str] | None = None) -> int:
         return 0
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     handler = _StopOnSignal()
-    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
+    for s in STOP_SIGNALS:
+        signal.signal(s, handler)
     node, rc = None, 0
     try:
         node = SimNode()
@@ -70,11 +74,8 @@ def main(args: list[str] | None = None) -> int:
         print(f'sim_node: configuration error: {err}', file=sys.stderr)
         rc = 2
     finally:
-        for s in STOP_SIGNALS:
-            signal.signal(s, signal.SIG_IGN)  # nothing interrupts the clean-up
+        handler.closing = True  # nothing interrupts the clean-up
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-        for s, h in previous.items():
-            signal.signal(s, h)
     return rc

@@ -74,3 +74,22 @@ def test_sigint_to_the_running_graph_exits_sim_node_cleanly(ros_process, trial):
     err = sim.stderr()
     assert "Traceback" not in err and "context is invalid" not in err, sim.describe()
     assert "SIGINT: stopping at tick" in err + sim.stdout(), sim.describe()
+
+
+@pytest.mark.parametrize("signals", [(signal.SIGTERM,), (signal.SIGINT, signal.SIGINT, signal.SIGTERM)])
+def test_sim_node_alone_stops_cleanly_on_sigterm_and_repeated_signals(ros_process, signals):
+    """sim_node in real time without a graph: SIGTERM, or the burst a process stopper sends
+    (SIGINT twice, then SIGTERM), gives exit 0, the final diagnostics, no traceback."""
+    import sys
+    from pathlib import Path
+
+    domain = _domain()
+    sim = ros_process([str(Path(sys.prefix) / "bin" / "sim_node"), "--ros-args", "-p", "mode:=realtime"],
+                      env={"ROS_DOMAIN_ID": str(domain)})
+    assert _sim_past_tick(domain, 100, 60.0), sim.describe()
+    for sig in signals:
+        os.killpg(sim.pid, sig)
+    assert sim.wait(20.0) == 0, sim.describe()
+    out = sim.stderr() + sim.stdout()
+    assert "Traceback" not in out, sim.describe()
+    assert f"{signal.Signals(signals[0]).name}: stopping at tick" in out, sim.describe()
