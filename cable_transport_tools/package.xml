@@ -3,7 +3,7 @@
 <package format="3">
   <name>cable_transport_tools</name>
   <version>0.1.0</version>
-  <description>Record every topic to MCAP, repair truncated recordings, inspect (ct_info) and replay (ct_play) them, report/plot/compare runs, open-loop regression of the controllers (ct_regress), run the demo.</description>
+  <description>Record every topic to MCAP, repair truncated recordings, inspect (ct_info) and replay (ct_play) them, export them to CSV/Parquet (ct_export), watch the graph or a recording in Foxglove (ct_foxglove), report/plot/animate/compare runs, open-loop regression of the controllers (ct_regress), run the demo (also flown from the keyboard or a joystick).</description>
   <maintainer email="dev@cable-transport.invalid">cable_transport developers</maintainer>
   <license>Apache-2.0</license>
 

@@ -19,7 +19,7 @@ setup(
     zip_safe=False,
     maintainer='cable_transport developers',
     maintainer_email='dev@cable-transport.invalid',
-    description='Record every topic to MCAP, repair, inspect and replay recordings, report/compare runs, regress the controllers, run the demo.',
+    description='Record every topic to MCAP, repair, inspect, replay and export recordings, live view in Foxglove, report/animate/compare runs, regress the controllers, run or fly the demo.',
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={
