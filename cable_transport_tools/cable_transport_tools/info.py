@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import json
+import os
 import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -243,7 +244,11 @@ def main(argv: Optional[list[str]] = None) -> int:
     except RecordingError as err:
         print(f'ct_info: {err}', file=sys.stderr)
         return 1
-    print(json.dumps(info.to_json(), indent=2, default=str) if args.json else format_info(info))
+    try:
+        print(json.dumps(info.to_json(), indent=2, default=str) if args.json else format_info(info),
+              flush=True)
+    except BrokenPipeError:  # `ct_info RUN.mcap | head`: the reader left, not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     if not info.complete:
         print(f'ct_info: {args.mcap}: truncated; {repair_hint(args.mcap)}', file=sys.stderr)
         return 1
