@@ -77,6 +77,7 @@ class AnchorReferenceNode(Node):
                                            omegadot_W=np.zeros(3))
         self.health = NodeHealth(self, p['diagnostics_period_s'], status_fn=self._status)
         self.health.counters.extra['reference_stale_ticks'] = 0
+        self.health.watch_publishers(TOPIC_STATE, TOPIC_TENSIONS, TOPIC_REFERENCE)
         self._join = TickJoin(('state', 'tensions'), self._on_tick)
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
         self._pubs = [fast_publisher(self, AnchorReference, topic_anchor_reference(i), QOS_CONTROL)

@@ -376,6 +376,8 @@ class NodeHealth:
     def __init__(self, node: Node, period_s: float = 1.0, throttle_s: float = 5.0,
                  status_fn: Optional[Callable[[], tuple[bytes, str]]] = None) -> None:
         self.node = node
+        self.single_publisher: list[str] = []  # topics that must have one publisher (watch_publishers)
+        self._crowded: list[str] = []
         self.counters = Counters()
         self._throttle_s = throttle_s
         self._last_log: dict[str, float] = {}
@@ -392,6 +394,22 @@ class NodeHealth:
             self._last_log[kind + what] = now
             self.node.get_logger().warning(
                 f'rejected {kind} {what} ({getattr(self.counters, attr)} so far)')
+
+    def watch_publishers(self, *topics: str) -> None:
+        """Topics that must have exactly one publisher (a command or state stream): at each
+        diagnostics period, more than one is an ERROR and counts in ``extra_publishers``. The
+        graph cannot tell a second, well-formed publisher's messages from the real ones (no
+        DDS Security in the PyPI wheels: README "Security"); it can say that there is one."""
+        self.single_publisher.extend(topics)
+        self.counters.extra.setdefault('extra_publishers', 0)
+
+    def _check_publishers(self) -> None:
+        self._crowded = [f'{t} ({n})' for t in self.single_publisher
+                         if (n := self.node.count_publishers(t)) > 1]
+        if self._crowded:
+            self.counters.extra['extra_publishers'] += 1
+            self.log_throttled('publishers', 'more than one publisher on ' + ', '.join(self._crowded)
+                               + ': their messages cannot be told apart (see README "Security")')
 
     def reject_undecodable(self, why: str) -> None:
         """on_error of fast_subscription: bytes that do not decode count as invalid."""
@@ -414,7 +432,10 @@ class NodeHealth:
     def publish(self) -> None:
         for check in self.checks:
             check()
+        self._check_publishers()
         level, message = self._status_fn() if self._status_fn else (DiagnosticStatus.OK, 'ok')
+        if self._crowded:
+            level, message = DiagnosticStatus.ERROR, 'more than one publisher on ' + ', '.join(self._crowded)
         st = DiagnosticStatus(level=level, name=self.node.get_fully_qualified_name(),
                               message=message, hardware_id='cable_transport')
         st.values = [KeyValue(key=k, value=str(v)) for k, v in self.values().items()]

@@ -53,6 +53,7 @@ class TaskSpaceControllerNode(Node):
         self.health = NodeHealth(self, p['diagnostics_period_s'], status_fn=self._status)
         self.health.counters.extra['reference_stale_ticks'] = 0
         self.health.checks.append(self._check_state_timeout)
+        self.health.watch_publishers(TOPIC_STATE, TOPIC_REFERENCE)
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
         self._pub = fast_publisher(self, TaskSpaceCommand, TOPIC_TASK_SPACE, QOS_CONTROL)
         self._pub_w = (fast_publisher(self, WrenchStamped, '~/wrench', QOS_CONTROL)

@@ -59,6 +59,7 @@ class TensionDistributorNode(Node):
         self.health = NodeHealth(self, p['diagnostics_period_s'], status_fn=self._status)
         self.health.counters.extra.update({'status_not_optimal': 0, 'last_solve_time_us': 0.0})
         self.health.checks.append(self._check_state_timeout)
+        self.health.watch_publishers(TOPIC_TASK_SPACE)
         self._last_tick: Optional[int] = None
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
         self._hetero = (HeteroAllocator(self.team, list(p['hetero_weights'])) if p['allocation'] == 'hetero'

@@ -70,6 +70,8 @@ class UavControllerNode(Node):
         self._hover: Optional[AnchorSetpoint] = None
         self.health = NodeHealth(self, p['diagnostics_period_s'], status_fn=self._status)
         self.health.counters.extra['hover_ticks'] = 0
+        self.health.watch_publishers(topic_anchor_reference(self.uav_id),
+                                     *([] if p['state_source'] == 'setpoint' else [TOPIC_STATE]))
         self.health.checks.append(lambda: self._state_wd.check() and self._count_timeout())
         self._join = TickJoin(('state', 'setpoint'), self._on_tick)
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))

@@ -12,10 +12,14 @@ HARDWARE_ID = 'cable_transport_sim'
 
 
 def build_diagnostics(stamp: Time, values: Mapping[str, object], stale: Sequence[int],
-                      final: bool = False) -> DiagnosticArray:
-    """One status; WARN while any UAV runs on its safe default, else OK."""
+                      final: bool = False, crowded: Sequence[str] = ()) -> DiagnosticArray:
+    """One status; ERROR while a command topic has more than one publisher (``crowded``),
+    WARN while any UAV runs on its safe default, else OK."""
     status = DiagnosticStatus(name=STATUS_NAME, hardware_id=HARDWARE_ID)
-    if stale:
+    if crowded:
+        status.level = DiagnosticStatus.ERROR
+        status.message = 'more than one publisher on ' + ', '.join(crowded)
+    elif stale:
         status.level = DiagnosticStatus.WARN
         status.message = 'UAVs on safe default: ' + ','.join(str(i) for i in stale)
     else:

@@ -70,6 +70,7 @@ class SimNode(Node):
             + [f'/ground{j}/command' for j in range(G_lock)], c.startup_subscribers, time.monotonic())
         self.startup = self.create_timer(STARTUP_CHECK_S, self._on_startup, clock=steady)
         self.held = bool(self.get_parameter('hold').value)
+        self.extra_publishers = 0  # diagnostics periods with more than one publisher on a command topic
         self._advance_on_release: float | None = None  # latency of a tick completed while held
         self.add_post_set_parameters_callback(self._on_params)
         self.get_logger().info(f'{m} UAVs, {G} ground robots, mode {c.mode}, '
@@ -247,5 +248,10 @@ class SimNode(Node):
         values['thrust_loss_uav'] = self.c.thrust_loss_uav  # the fault, for the run report
         values['thrust_loss_window_s'] = ','.join(f'{x:g}' for x in self.c.thrust_loss_window_s)
         values['stopped_by'] = self.stopped_by
+        # a second publisher on a command topic cannot be told apart (no DDS Security in the
+        # PyPI wheels: README "Security"); it is an ERROR and counted while it lasts
+        crowded = [f'{t} ({n})' for t in self.startup_check.command_topics if (n := self.count_publishers(t)) > 1]
+        self.extra_publishers += int(bool(crowded))
+        values['extra_publishers'] = self.extra_publishers
         self.pubs.diag.publish(build_diagnostics(conv.stamp_from_seconds(self.state.t), values,
-                                                 self.table.stale(), final))
+                                                 self.table.stale(), final, crowded))

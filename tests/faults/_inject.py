@@ -345,7 +345,8 @@ def makers() -> dict[str, tuple[type, Callable[[str, int, float], Any], QoSProfi
 
 
 class Injector(Node):
-    def __init__(self, topics: list[str], mode: str, flood_hz: float, seed: int) -> None:
+    def __init__(self, topics: list[str], mode: str, flood_hz: float, seed: int,
+                 kinds: list[str] | None = None) -> None:
         super().__init__(f'fault_injector_{seed}')
         table = makers()
         unknown = [t for t in topics if t not in table]
@@ -354,7 +355,9 @@ class Injector(Node):
         self.targets = []
         for topic in topics:
             typ, make, qos = table[topic]
-            variants = [k for k in CLASSES if make(k, 0, 1.0) is not None]
+            variants = [k for k in (kinds or CLASSES) if make(k, 0, 1.0) is not None]
+            if not variants:
+                raise SystemExit(f'_inject: none of {kinds} applies to {topic}')
             self.targets.append((topic, self.create_publisher(typ, topic, qos), make, variants))
         self.sent = {t: 0 for t in topics}
         self.by_class: dict[str, int] = {}
@@ -389,9 +392,12 @@ def main() -> int:
     ap.add_argument('--mode', choices=('tick', 'flood'), default='tick')
     ap.add_argument('--flood-hz', type=float, default=1000.0)
     ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--kinds', default='', help="comma-separated classes (default: all); 'valid' "
+                    'publishes well-formed messages: a second publisher, not garbage')
     a = ap.parse_args()
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-    node = Injector([t for t in a.topics.split(',') if t], a.mode, a.flood_hz, a.seed)
+    node = Injector([t for t in a.topics.split(',') if t], a.mode, a.flood_hz, a.seed,
+                    [k for k in a.kinds.split(',') if k] or None)
     stop = []
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
