@@ -123,3 +123,16 @@ def test_keyboard_pilot_needs_a_terminal(tmp_path: Path) -> None:
     assert r.returncode == 2, r
     assert 'interactive terminal' in r.stderr and 'Traceback' not in r.stderr, r.stderr
     assert not list(tmp_path.glob('*.mcap')) and time.monotonic() - t0 < 30
+
+
+def test_joystick_pilot_without_a_gamepad_fails_clearly(tmp_path: Path) -> None:
+    """No gamepad (or no evdev/pygame) on this machine: joy_reader says what is missing, and
+    ct_demo ends the run with one line naming the pilot, exit 1, no traceback."""
+    exe = str(Path(sys.executable).parent / 'ct_demo')
+    r = subprocess.run([exe, 'B_pilot', '--pilot', 'joystick', '--composed', '--duration', '30',
+                        '--no-figures', '--runs-dir', str(tmp_path)],
+                       stdin=subprocess.DEVNULL, capture_output=True, text=True, env=ros_env(),
+                       cwd=str(Path(__file__).resolve().parents[2]), timeout=180)
+    assert r.returncode == 1, (r.stdout, r.stderr)
+    assert 'ct_demo: run B_pilot: pilot joy_reader exited with 1' in r.stderr, r.stderr
+    assert 'joy_reader' in r.stdout + r.stderr and 'Traceback' not in r.stderr, r.stderr
