@@ -74,8 +74,29 @@ def _check_encodings(path: Path, topics: Sequence[str]) -> None:
                                  "(leave it out with --topics)")
 
 
+_SCALAR, _BOOL, _BYTES, _ARRAY, _MSG = range(5)
+_KINDS: dict[type, int] = {float: _SCALAR, int: _SCALAR, str: _SCALAR, bool: _BOOL,
+                           bytes: _BYTES, bytearray: _BYTES, memoryview: _BYTES,
+                           list: _ARRAY, tuple: _ARRAY}
+
+
+def _kind(t: type) -> int:
+    """What a value of type ``t`` is to the flatteners (cached per type: the checks were most
+    of ct_export's time)."""
+    k = _KINDS.get(t)
+    if k is None:
+        if hasattr(t, "__slots__") and hasattr(t, "_type"):
+            k = _MSG
+        elif t.__name__ == "ndarray":
+            k = _ARRAY
+        else:
+            k = _SCALAR
+        _KINDS[t] = k
+    return k
+
+
 def _is_msg(v: Any) -> bool:
-    return hasattr(type(v), "__slots__") and hasattr(type(v), "_type")
+    return _kind(type(v)) == _MSG
 
 
 def flatten_csv(msg: Any, prefix: str = "", out: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -87,17 +108,21 @@ def flatten_csv(msg: Any, prefix: str = "", out: dict[str, Any] | None = None) -
 
 
 def _put_csv(v: Any, key: str, out: dict[str, Any]) -> None:
-    if _is_msg(v):
-        flatten_csv(v, key + ".", out)
-    elif isinstance(v, (bytes, bytearray)):
-        out[key] = bytes(v).hex()
-    elif isinstance(v, (list, tuple)) or type(v).__name__ == "ndarray":
+    k = _KINDS.get(type(v))
+    if k is None:
+        k = _kind(type(v))
+    if k == _SCALAR:
+        out[key] = v
+    elif k == _MSG:
+        for name in type(v).__slots__:
+            _put_csv(getattr(v, name), key + "." + name, out)
+    elif k == _ARRAY:
         for i, x in enumerate(v):
             _put_csv(x, f"{key}[{i}]", out)
-    elif isinstance(v, bool):
+    elif k == _BOOL:
         out[key] = "true" if v else "false"
     else:
-        out[key] = v
+        out[key] = bytes(v).hex()
 
 
 def flatten_nested(msg: Any, prefix: str = "", out: dict[str, Any] | None = None) -> dict[str, Any]:
