@@ -15,6 +15,10 @@ teleop_node:
     watchdog_timeout_s: 0.5        # no /joy or /teleop/cmd_vel for this long -> smooth stop
     grid_dt_s: 0.01                # fixed internal filter grid [s]; commands act within one grid step
     workspace_enabled: false       # keep the reference inside the box below
+    # tilt limit of the reference: the default team is wrench-feasible (tensions in [0.5, 10] N)
+    # up to about 13 deg with the cables rigid with the payload; beyond it cables go slack and
+    # the fault suite's over-tilt pilot (60 deg asked) lost 3-6 cables for good. 0 = no limit.
+    tilt_max_rad: 0.21             # [rad] = 12 deg
     workspace_min: [-5.0, -5.0, 0.2]
     workspace_max: [5.0, 5.0, 5.0]
     cmd_vel_frame: world           # frame of /teleop/cmd_vel: world | payload

@@ -47,6 +47,10 @@ _PARAMS: List[Tuple[str, Any, str, Optional[Tuple[float, float]]]] = [
      f">= {GRID_DT_MIN_WORKSPACE:g} s with workspace_enabled (a tick's cost grows as 1/grid_dt_s, "
      "as 1/grid_dt_s^2 with the box)", (GRID_DT_MIN, 1.0)),
     ("workspace_enabled", False, "Keep the reference position inside the workspace box", None),
+    ("tilt_max_rad", 0.0, "Keep the reference's tilt (its z axis from the world's) within this [rad], "
+     "braking the roll/pitch rates; 0 = no limit. Beyond the team's wrench-feasible tilt window "
+     "no distribution within the tension bounds exists (teleop.yaml: 0.21 rad for the default team)",
+     (0.0, 1.5)),
     ("workspace_min", [-5.0, -5.0, 0.2], "Workspace box lower corner [m, world] (3)",
      (-1000.0, 1000.0)),
     ("workspace_max", [5.0, 5.0, 5.0], "Workspace box upper corner [m, world] (3)",
@@ -137,7 +141,8 @@ def declare_and_load(node: Node) -> TeleopConfig:
         v_max=tuple(values["v_max"]), a_max=tuple(values["a_max"]), j_max=tuple(values["j_max"]),
         watchdog_timeout=values["watchdog_timeout_s"], grid_dt=values["grid_dt_s"],
         workspace_min=tuple(values["workspace_min"]) if values["workspace_enabled"] else None,
-        workspace_max=tuple(values["workspace_max"]) if values["workspace_enabled"] else None)
+        workspace_max=tuple(values["workspace_max"]) if values["workspace_enabled"] else None,
+        tilt_max=values["tilt_max_rad"] or None)
     kw = {f.name: values[f"joy.{f.name}"] for f in dataclasses.fields(JoyMapping)}
     kw["v_scale"] = tuple(kw["v_scale"])
     mapping = JoyMapping(**kw)

@@ -158,6 +158,7 @@ class TeleopNode(Node):
         if st is not None:
             values += [("deadman_ok", st.deadman_ok), ("watchdog_tripped", st.watchdog_tripped),
                        ("saturated", st.saturated), ("at_workspace_limit", st.at_workspace_limit),
+                       ("at_tilt_limit", st.at_tilt_limit),
                        ("tick", self._state.tick)]
         values += [("internal_motion_mode", int(self._joy_state.mode)),
                    ("alpha", self._joy_state.alpha)]

@@ -429,3 +429,52 @@ def test_settling_time_is_time_optimal_within_a_tick():
     k = next(i for i, x in enumerate(states) if abs(x.v[0] - 0.5) < 1e-9 and abs(x.a[0]) < 1e-9)
     assert abs(states[k].t - 1.25) <= DT + 1e-9
     assert max(abs(x.a[0]) for x in states) == pytest.approx(0.5, abs=1e-9)  # reaches A
+
+
+# --------------------------------------------------------------------------------------------
+# tilt limit (issue 14, fault class 6: a pilot beyond the wrench-feasible tilt window)
+# --------------------------------------------------------------------------------------------
+def _run_tilt(params, rates, seconds, dt=0.02, st=None):
+    import numpy as np
+    from cable_transport.teleop.filter import VelocityCommand, initial_state, step, tilt
+
+    st = st or initial_state(0.0, np.zeros(3), np.eye(3))
+    t0 = st.t
+    worst, limited = 0.0, False
+    for k in range(int(round(seconds / dt))):
+        t = t0 + (k + 1) * dt
+        cmd = VelocityCommand(velocity=(0.0, 0.0, 0.0, *rates(t)), frame=0, deadman=True, stamp=t)
+        st = step(params, st, cmd, dt)
+        worst = max(worst, tilt(st.R_WL))
+        limited = limited or st.status.at_tilt_limit
+    return st, worst, limited
+
+
+def test_tilt_limit_holds_a_pilot_who_asks_for_more():
+    from cable_transport.teleop.filter import FilterParams, tilt
+
+    p = FilterParams(tilt_max=0.2)
+    # full pitch rate for 5 s would be 1.75 rad
+    st, worst, limited = _run_tilt(p, lambda t: (0.0, 0.35, 0.0), 5.0)
+    assert limited and worst <= 0.2 + 1e-6, worst
+    assert tilt(st.R_WL) > 0.19  # held at the limit, not short of it
+    # then roll, pitch and yaw together: the braking keeps it within 2 mrad of the limit
+    st_c, worst_c, _ = _run_tilt(p, lambda t: (0.35, 0.35, 0.3), 4.0, st=st)
+    assert worst_c <= 0.2 + 2e-3, worst_c
+    # commanded back toward level: allowed
+    st2, _, _ = _run_tilt(p, lambda t: (0.0, -0.35, 0.0), 0.9, st=st)
+    assert tilt(st2.R_WL) < tilt(st.R_WL) - 0.1
+    # without the limit the same command goes far beyond it
+    _, free_worst, free_limited = _run_tilt(FilterParams(), lambda t: (0.0, 0.35, 0.0), 5.0)
+    assert not free_limited and free_worst > 1.5
+
+
+def test_tilt_limit_validated():
+    import pytest
+
+    from cable_transport.errors import ConfigError
+    from cable_transport.teleop.filter import FilterParams
+
+    for bad in (0.0, -0.1, 1.6, float("nan")):
+        with pytest.raises(ConfigError, match="tilt_max"):
+            FilterParams(tilt_max=bad)

@@ -56,7 +56,7 @@ import dataclasses
 import enum
 import math
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -120,6 +120,11 @@ class FilterParams:
     filter's fixed internal time grid (jerk constant per grid step; commands take effect at the
     next grid point, i.e. within grid_dt); >= GRID_DT_MIN (1 ms), >= GRID_DT_MIN_WORKSPACE
     (5 ms) with the box, whose exact stop check costs O(1/grid_dt^2) per call.
+    tilt_max [rad] or None (no limit): the reference's tilt (angle between its z axis and the
+    world's) stays within it, the roll/pitch rates braking (jerk-limited) so that their stop
+    ends inside; a pilot who asks for more is held at the limit (``at_tilt_limit``). Beyond
+    the team's wrench-feasible tilt window no tension distribution within the bounds exists:
+    the fault suite's over-tilt trial lost 3-6 cables and did not recover without it.
     """
 
     v_max: Tuple[float, ...] = (0.5, 0.5, 0.5, 0.35, 0.35, 0.5)
@@ -129,12 +134,18 @@ class FilterParams:
     workspace_min: Optional[Tuple[float, ...]] = None
     workspace_max: Optional[Tuple[float, ...]] = None
     grid_dt: float = 0.01
+    tilt_max: Optional[float] = None
 
     def __post_init__(self) -> None:
         for name in ("v_max", "a_max", "j_max"):
             object.__setattr__(self, name, _vec(name, getattr(self, name), 6, positive=True))
         object.__setattr__(self, "watchdog_timeout", _pos("watchdog_timeout", self.watchdog_timeout))
         object.__setattr__(self, "grid_dt", _pos("grid_dt", self.grid_dt))
+        if self.tilt_max is not None:
+            tm = _pos("tilt_max", self.tilt_max)
+            if tm >= math.pi / 2:
+                raise ConfigError("tilt_max", f"must be < pi/2 rad, got {tm}")
+            object.__setattr__(self, "tilt_max", tm)
         lo, hi = self.workspace_min, self.workspace_max
         if (lo is None) != (hi is None):
             raise ConfigError("workspace_min" if lo is None else "workspace_max",
@@ -206,6 +217,7 @@ class FilterStatus:
     watchdog_tripped: bool = True
     saturated: bool = False
     at_workspace_limit: bool = False
+    at_tilt_limit: bool = False
     holding: bool = True  # velocity and acceleration exactly zero
 
 
@@ -430,8 +442,9 @@ def effective_command(params: FilterParams, R_WL: Array,
 
 
 def _plan_segment(params: FilterParams, k: int, p: Array, R: Array, v: Array, a: Array,
-                  vc: Array, h: float) -> Tuple[GridPoint, bool]:
-    """Jerks of the segment [k, k + 1] from the grid state, with the workspace governor."""
+                  vc: Array, h: float) -> Tuple[GridPoint, bool, bool]:
+    """Jerks of the segment [k, k + 1] from the grid state, with the workspace and tilt
+    governors; (point, at the workspace limit, at the tilt limit)."""
     A, J = params.a_max, params.j_max
     j, p1, v1, a1 = np.zeros(6), np.empty(3), np.empty(6), np.empty(6)
     at_limit = False
@@ -451,7 +464,43 @@ def _plan_segment(params: FilterParams, k: int, p: Array, R: Array, v: Array, a:
             p1[i] = pi2
         v1[i], a1[i], j[i] = vi2, ai2, ji
     R1 = _renormalize(_rotation_at(R, v[3:], a[3:], j[3:], h))
-    return GridPoint(k=k, p_W=p, R_WL=R, v=v, a=a, j=j, p1=p1, R1=R1, v1=v1, a1=a1), at_limit
+    tilt_limited = False
+    if params.tilt_max is not None and (vc[3] or vc[4] or v1[3] or v1[4] or a1[3] or a1[4]):
+        # world roll/pitch rotations change the tilt by at most their angle: the tilt after the
+        # stop from (v1, a1) is within tilt(R1) + the stop's roll/pitch rotation
+        t1 = tilt(R1)
+        bound = math.hypot(*(_stop_distance_bound(v1[i], a1[i], A[i], J[i], h) for i in (3, 4)))
+        # cheap bound first; near the limit the stop itself, rotated step by step (yaw does
+        # not change the tilt); a motion whose stop stays below the current tilt (back toward
+        # level from beyond the limit) is always allowed
+        if t1 + bound > params.tilt_max and _stop_tilt(R1, v1, a1, A, J, h) > max(params.tilt_max, tilt(R)):
+            tilt_limited = True
+            for i in (3, 4):
+                _, v1[i], a1[i], j[i] = _axis_step(0.0, v[i], a[i], 0.0, A[i], J[i], h)
+            R1 = _renormalize(_rotation_at(R, v[3:], a[3:], j[3:], h))
+    g = GridPoint(k=k, p_W=p, R_WL=R, v=v, a=a, j=j, p1=p1, R1=R1, v1=v1, a1=a1)
+    return g, at_limit, tilt_limited
+
+
+def _stop_tilt(R: Array, v: Array, a: Array, A: Sequence[float], J: Sequence[float], h: float) -> float:
+    """Largest tilt [rad] along the jerk-limited stop (command 0) of the roll and pitch rates
+    (v, a)[3:5] from the orientation R, on the filter's grid."""
+    w, dw = [float(v[3]), float(v[4])], [float(a[3]), float(a[4])]
+    worst = tilt(R)
+    for _ in range(100000):
+        if not any(w) and not any(dw):
+            break
+        nxt = [_axis_step(0.0, w[n], dw[n], 0.0, A[i], J[i], h) for n, i in enumerate((3, 4))]
+        R = _renormalize(_rotation_at(R, np.array([w[0], w[1], 0.0]), np.array([dw[0], dw[1], 0.0]),
+                                      np.array([nxt[0][3], nxt[1][3], 0.0]), h))
+        w, dw = [nxt[0][1], nxt[1][1]], [nxt[0][2], nxt[1][2]]
+        worst = max(worst, tilt(R))
+    return worst
+
+
+def tilt(R_WL: Array) -> float:
+    """Angle [rad] between the body z axis R e3 and the world's e3."""
+    return math.acos(min(1.0, max(-1.0, float(R_WL[2, 2]))))
 
 
 def _renormalize(R: Array) -> Array:
@@ -498,7 +547,7 @@ def step(params: FilterParams, state: FilterState, cmd: Optional[VelocityCommand
     t_new = state.t + dt
     g = state.grid
     status = state.status
-    at_limit = False
+    at_limit = at_tilt = False
     n_cross = int(math.floor((t_new - state.t0) / h + 1e-9)) - g.k
     if n_cross > 2 and _always_zero(params, cmd, state.t0 + (g.k + 1) * h, t_new) and not np.any(g.v1) \
             and not np.any(g.a1) and not np.any(g.v) and not np.any(g.a):
@@ -510,12 +559,12 @@ def step(params: FilterParams, state: FilterState, cmd: Optional[VelocityCommand
         t_k = state.t0 + k * h
         R_k = g.R1
         vc, flags = effective_command(params, R_k, cmd, t_k, t_new)
-        g, lim = _plan_segment(params, k, np.array(g.p1), R_k, np.array(g.v1), np.array(g.a1), vc, h)
-        at_limit = at_limit or lim
+        g, lim, tilted = _plan_segment(params, k, np.array(g.p1), R_k, np.array(g.v1), np.array(g.a1), vc, h)
+        at_limit, at_tilt = at_limit or lim, at_tilt or tilted
         holding = bool(not np.any(g.v) and not np.any(g.a) and not np.any(g.v1) and not np.any(g.a1))
         status = FilterStatus(deadman_ok=flags.deadman_ok, watchdog_tripped=flags.watchdog_tripped,
                               saturated=flags.saturated, at_workspace_limit=at_limit,
-                              holding=holding)
+                              at_tilt_limit=at_tilt, holding=holding)
     tau = min(max(t_new - (state.t0 + g.k * h), 0.0), h)
     p, R, v, a = _evaluate(g, tau)
     if tau == 0.0:
