@@ -55,7 +55,7 @@ RUN_ENV := AMENT_PREFIX_PATH="$${AMENT_PREFIX_PATH:-$(ABS_VENV)}" \
            ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 ROS_ENV := $(RUN_ENV) ROS_PYTHON_CHECK_FIELDS=1
 
-.PHONY: all setup venv msgs install test pytest colcon colcon-check lint-docker demo bench multihost clean
+.PHONY: all setup venv msgs install test pytest colcon colcon-check lint-docker demo bench multihost faults clean
 
 all: setup
 
@@ -175,6 +175,13 @@ MULTIHOST_RESULTS ?= bench/results/multihost.json
 multihost: setup
 	$(ROS_ENV) CT_MULTIHOST=1 CT_MULTIHOST_RESULTS=$(MULTIHOST_RESULTS) \
 	    CT_MULTIHOST_RUNS_DIR=runs/multihost $(VPY) -m pytest tests/multihost $(MULTIHOST_ARGS)
+
+# Fault injection through the graph (issue 14): every class, every trial (about an hour on the
+# 2-core VM); prints the table and writes $(FAULTS_RESULTS). `make test` runs one short trial
+# per class (tests/faults with CT_FAULTS unset).
+FAULTS_RESULTS ?= bench/results/faults.json
+faults: setup
+	$(ROS_ENV) CT_FAULTS=full CT_FAULTS_RESULTS=$(FAULTS_RESULTS) $(VPY) -m pytest tests/faults $(FAULTS_ARGS)
 
 clean:
 	rm -rf $(VENV) $(ROS_WS)/build $(ROS_WS)/install $(ROS_WS)/log
