@@ -58,9 +58,12 @@ def start_server(host: str, port: int, *, replay: bool = False) -> tuple[Any, An
     from foxglove.websocket import Capability
 
     ctx = foxglove.Context()
-    server = foxglove.start_server(name="cable_transport ct_foxglove", host=host, port=port,
-                                   context=ctx, capabilities=[Capability.Time] if replay else [],
-                                   supported_encodings=["cdr"])
+    try:
+        server = foxglove.start_server(name="cable_transport ct_foxglove", host=host, port=port,
+                                       context=ctx, capabilities=[Capability.Time] if replay else [],
+                                       supported_encodings=["cdr"])
+    except RuntimeError as err:  # FoxgloveError: the port is taken, no such address
+        raise OSError(str(err).removeprefix("FoxgloveError: ")) from None
     return server, ctx
 
 

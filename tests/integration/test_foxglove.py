@@ -165,6 +165,21 @@ def test_replay_of_a_recording_with_its_own_schemas(ros_process, tmp_path) -> No
     assert 'pass 1:' in proc.stdout()
 
 
+def test_a_taken_port_is_one_line(tmp_path, capsys) -> None:
+    import socket
+
+    from cable_transport_tools.foxglove_view import main
+
+    run = write_run(tmp_path / 'run.mcap', ticks=10)
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        s.listen()
+        assert main([str(run), '--port', str(s.getsockname()[1])]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith('ct_foxglove: cannot serve on 127.0.0.1:') and 'in use' in err, err
+    assert err.count('\n') == 1, err
+
+
 @pytest.mark.parametrize('argv, expect', [
     (['{d}/nope.mcap'], 'no such file'),
     (['{run}', '--topics', '/nope'], "matches '/nope'"),
