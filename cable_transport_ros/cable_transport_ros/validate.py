@@ -144,16 +144,18 @@ def task_space_problem(msg: Any, m: int, rate_hz: float = 0.0) -> Optional[str]:
             or _forces_problem((abs(f.x), abs(f.y), abs(f.z))))
 
 
-def tensions_problem(msg: Any, m: int, rate_hz: float = 0.0) -> Optional[str]:
+def tensions_problem(msg: Any, m: int, rate_hz: float = 0.0, directions: bool = True) -> Optional[str]:
     """Why a (finite) ``TensionVector`` is rejected: ``'size'``, ``'enum'`` (status), a header
-    problem, ``'direction'``, ``'range'`` (a tension outside [0, FORCE_LIMIT_N] or outside the
-    message's own [t_min, t_max] when status is OPTIMAL); None if accepted."""
+    problem, ``'direction'`` (unless ``directions`` is False: a report needs none),
+    ``'range'`` (a tension outside [0, FORCE_LIMIT_N] or outside the message's own
+    [t_min, t_max] when status is OPTIMAL); None if accepted."""
     if len(msg.tension) != m or len(msg.t_min) not in (0, m) or len(msg.t_max) not in (0, m):
         return 'size'
     if msg.status not in TENSION_STATUSES:
         return 'enum'
     problem = (header_problem(msg.header, msg.tick, rate_hz)
-               or _unit_vectors_problem(msg.cable_direction, m) or _forces_problem(msg.tension))
+               or (_unit_vectors_problem(msg.cable_direction, m) if directions else None)
+               or _forces_problem(msg.tension))
     if problem is None and msg.status == 0 and len(msg.t_min) == m and len(msg.t_max) == m:
         if any(not lo - 1e-6 <= t <= hi + 1e-6 for t, lo, hi in zip(msg.tension, msg.t_min, msg.t_max)):
             return 'range'

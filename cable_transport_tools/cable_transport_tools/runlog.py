@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cable_transport_ros.validate import reference_problem
+from cable_transport_ros import validate
 
 from .mcap_io import read_metadata, read_records
 from .mcap_io import summarize as summarize_topics
@@ -169,17 +169,21 @@ def load_run(path: str | Path, measured: bool = False) -> RunLog:
     counts = {t: s.message_count for t, s in summarize_topics(path).items()}
     decode = sorted(t for t in counts if (t in wanted and (measured or t != "/sim/state"))
                     or _UAV_TOPIC.match(t))
+    # the controllers' own checks (cable_transport_ros.validate), with the run's tick rate
+    # when the recording says it (ct_demo's run record): the report uses what they accepted
+    rate = float(read_metadata(path).get("run", {}).get("control_rate_hz") or 0.0)
     # file order: everything below is keyed or sorted by tick or stamp afterwards
     for topic, log_ns, _pub_ns, msg in read_records(path, decode, log_time_order=False):
         if topic in ("/sim/state_true", "/sim/state"):
-            if not reject(topic, state_problem(msg)):
+            if not reject(topic, state_problem(msg) or validate.state_problem(msg, len(msg.uavs), rate)):
                 rows = st_true if topic == "/sim/state_true" else st_meas
                 rows.append((int(msg.tick), _stamp(msg.header), int(log_ns), msg))
         elif topic == "/payload/reference":
-            if not reject(topic, reference_problem(msg)):
+            if not reject(topic, validate.reference_problem(msg, rate)):
                 ref.append((_stamp(msg.header), msg))
         elif topic == "/tensions":
-            if not reject(topic, None if _finite(msg.tension) else "nonfinite"):
+            if not reject(topic, "nonfinite" if not _finite(msg.tension)
+                          else validate.tensions_problem(msg, len(msg.tension), rate, directions=False)):
                 ten.append((int(msg.tick), _stamp(msg.header), msg))
         elif topic == "/anchor_references":
             if reject(topic, None if all(_finite(_xyz(a.position)) for a in msg.anchors)
