@@ -31,11 +31,17 @@ GRAVITY = 9.81  # [m/s^2], paper 1 after eq. (19)
 # ---------------------------------------------------------------------------------------------
 # validation helpers
 # ---------------------------------------------------------------------------------------------
-def _array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> Array:
+def _floats(name: str, value: Any) -> Array:
+    """``np.array(value, dtype=float)``; ConfigError naming ``name`` if it is not numeric or
+    ragged."""
     try:
-        a = np.array(value, dtype=float)
+        return np.array(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise ConfigError(name, f"not a numeric array ({exc})") from None
+
+
+def _array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> Array:
+    a = _floats(name, value)
     if shape is not None and a.shape != shape:
         raise ConfigError(name, f"expected shape {shape}, got {a.shape}")
     if not np.all(np.isfinite(a)):
@@ -64,7 +70,7 @@ def _spd(name: str, M: Array) -> None:
 
 
 def _inertia(name: str, value: Any, dim: int = 3) -> Array:
-    a = np.array(value, dtype=float) if value is not None else None
+    a = _floats(name, value) if value is not None else None
     if a is not None and a.shape == (dim,):
         a = np.diag(a)
     M = _array(name, a, (dim, dim))
@@ -92,7 +98,7 @@ class Payload:
         object.__setattr__(self, "mass", _positive("payload.mass", self.mass))
         object.__setattr__(self, "inertia_com_L", _inertia("payload.inertia", self.inertia_com_L))
         object.__setattr__(self, "com_L", _array("payload.com", self.com_L, (3,)))
-        b = np.array(self.attachments_L, dtype=float)
+        b = _floats("payload.attachments", self.attachments_L)
         if b.ndim != 2 or b.shape[1] != 3 or b.shape[0] < 1:
             raise ConfigError("payload.attachments", f"expected shape (m, 3), got {b.shape}")
         b = _array("payload.attachments", b)
@@ -186,7 +192,7 @@ class TensionBounds:
         if np.any(lo < 0.0):
             raise ConfigError("tension_bounds.t_min", "must be >= 0 (cables only pull)")
         if np.any(lo > hi):
-            raise ConfigError("tension_bounds.t_min", "must be <= t_max")
+            raise ConfigError("tension_bounds.t_min", f"must be <= tension_bounds.t_max ({lo.tolist()} > {hi.tolist()})")
         object.__setattr__(self, "t_min", lo)
         object.__setattr__(self, "t_max", hi)
 
@@ -197,7 +203,7 @@ class TensionBounds:
 
 
 def _gain_vec(name: str, value: Any, n: int) -> Array:
-    a = np.full(n, float(value)) if np.isscalar(value) else np.array(value, dtype=float)
+    a = np.full(n, _floats(name, value)) if np.isscalar(value) else _floats(name, value)
     a = _array(name, a, (n,))
     if np.any(a <= 0.0):
         raise ConfigError(name, "gains must be > 0")
@@ -242,7 +248,7 @@ class InitialState:
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) <= 0:
             raise ConfigError("initial.orientation", "is not a rotation matrix")
         object.__setattr__(self, "R_WL", R)
-        n = np.array(self.n_W, dtype=float)
+        n = _floats("initial.cable_directions", self.n_W)
         if n.ndim != 2 or n.shape[1] != 3:
             raise ConfigError("initial.cable_directions", f"expected (m, 3), got {n.shape}")
         norms = np.linalg.norm(n, axis=1)
@@ -276,12 +282,15 @@ class Team:
         m = len(self.payload.attachments_L)
         if len(self.uavs) != m:
             raise ConfigError("uavs", f"{len(self.uavs)} UAVs for {m} attachment points")
-        axes = tuple(int(a) for a in self.task_axes)
+        try:
+            axes = tuple(int(a) for a in self.task_axes)
+        except (TypeError, ValueError):
+            raise ConfigError("task_axes", f"must be distinct indices in 0..5, got {self.task_axes!r}") from None
         if len(axes) == 0 or len(set(axes)) != len(axes) or any(a < 0 or a > 5 for a in axes):
             raise ConfigError("task_axes", f"must be distinct indices in 0..5, got {axes}")
         object.__setattr__(self, "task_axes", tuple(sorted(axes)))
         if m < len(axes) and not self.ground:  # ground robots (paper 2) can supply the rest
-            raise ConfigError("uavs", f"m = {m} cables < task dimension n = {len(axes)} and no ground robots")
+            raise ConfigError("uavs", f"m = {m} cables < task dimension n = {len(axes)} (task_axes) and no ground_robots")
         rho = _array("cables.length", self.cable_lengths)
         if rho.shape != (m,):
             raise ConfigError("cables.length", f"expected {m} lengths, got shape {rho.shape}")
@@ -352,11 +361,23 @@ def _require(sec: Mapping[str, Any], prefix: str, key: str) -> Any:
 
 
 def _uav_from(sec: Mapping[str, Any], prefix: str) -> Uav:
-    kw = {k: v for k, v in sec.items() if k != "inertia"}
+    """A Uav from its mapping; errors name the field under ``prefix`` (``uavs[3].mass``)."""
+    kw = {k: v for k, v in sec.items() if k not in ("inertia", "mass")}
+    mass, inertia = _require(sec, prefix, "mass"), _require(sec, prefix, "inertia")
     try:
-        return Uav(inertia_diag=_require(sec, prefix, "inertia"), **kw)
-    except TypeError as exc:
-        raise ConfigError(prefix, str(exc)) from None
+        return Uav(mass=mass, inertia_diag=inertia, **kw)
+    except ConfigError as exc:
+        raise ConfigError(f"{prefix}.{exc.field.split('.', 1)[-1]}", exc.message) from None
+
+
+def _finite(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(name, f"not a number: {value!r}") from None
+    if not math.isfinite(v):
+        raise ConfigError(name, "is NaN or inf")
+    return v
 
 
 def _directions(init: Mapping[str, Any], b_L: Array, R_WL: Array) -> Array:
@@ -368,9 +389,9 @@ def _directions(init: Mapping[str, Any], b_L: Array, R_WL: Array) -> Array:
     formation gives no yaw authority: b_i x n_i has no vertical component).
     """
     if "cable_directions" in init:
-        return np.array(init["cable_directions"], dtype=float)
-    tilt = math.radians(float(init.get("cable_tilt_deg", 0.0)))
-    twist = math.radians(float(init.get("cable_twist_deg", 0.0)))
+        return _floats("initial.cable_directions", init["cable_directions"])
+    tilt = math.radians(_finite("initial.cable_tilt_deg", init.get("cable_tilt_deg", 0.0)))
+    twist = math.radians(_finite("initial.cable_twist_deg", init.get("cable_twist_deg", 0.0)))
     n = np.zeros((len(b_L), 3))
     for i, b in enumerate(b_L @ R_WL.T):
         r = np.array([b[0], b[1], 0.0])
@@ -405,10 +426,15 @@ def team_from_dict(d: Mapping[str, Any]) -> Team:
         template = _section(d, "uav", uav_keys, required=False)
         uavs = []
         for i, u in enumerate(lst):
-            if not isinstance(u, Mapping) or set(u) - uav_keys:
+            if not isinstance(u, Mapping):
                 raise ConfigError(f"uavs[{i}]", f"must be a mapping with fields {sorted(uav_keys)}")
+            if set(u) - uav_keys:
+                raise ConfigError(f"uavs[{i}].{sorted(set(u) - uav_keys)[0]}",
+                                  f"unknown field (allowed: {sorted(uav_keys)})")
             uavs.append(_uav_from({**template, **u}, f"uavs[{i}]"))
     else:
+        if "uav" not in d:
+            raise ConfigError("uav", "missing section (give a uav mapping shared by all, or a uavs list)")
         template = _section(d, "uav", uav_keys)
         uavs = [_uav_from(template, "uav")] * m
     c = _section(d, "cables", {"length"})
@@ -429,8 +455,12 @@ def team_from_dict(d: Mapping[str, Any]) -> Team:
     )
     ground = []
     for i, g in enumerate(d.get("ground_robots", []) or []):
-        if not isinstance(g, Mapping) or set(g) - {"inertia", "grasp", "damping"}:
+        ground_keys = {"inertia", "grasp", "damping"}
+        if not isinstance(g, Mapping):
             raise ConfigError(f"ground_robots[{i}]", "must be a mapping with inertia, grasp, damping")
+        if set(g) - ground_keys:
+            raise ConfigError(f"ground_robots[{i}].{sorted(set(g) - ground_keys)[0]}",
+                              f"unknown field (allowed: {sorted(ground_keys)})")
         try:
             ground.append(
                 GroundRobot(
@@ -470,7 +500,7 @@ def read_yaml(path: str | Path, hint: str = "") -> Any:
 
 def load_team(path: str | Path) -> Team:
     """Load and validate a team from a YAML file (schema: :func:`team_from_dict`)."""
-    return team_from_dict(read_yaml(path))
+    return team_from_dict(read_yaml(path, "the team file: team_config"))
 
 
 def default_team_path() -> Path:

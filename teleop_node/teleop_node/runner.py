@@ -1,11 +1,12 @@
 """main() of the teleop programs: init, construct, spin (until the node's ``done`` future if
-it has one), Ctrl-C/SIGTERM end it cleanly, a ConfigError exits 2 naming the field."""
+it has one), Ctrl-C/SIGTERM end it cleanly; a bad configuration (ROS arguments, parameter
+type or range, a value the node refuses) exits 2 with one line naming it, no traceback."""
 from __future__ import annotations
 
-import sys
 from typing import Callable, Optional
 
 import rclpy
+from cable_transport_ros.config_errors import EXIT_CONFIG, config_errors, init_or_report, report
 from cable_transport_ros.executor import LeanExecutor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -14,11 +15,16 @@ from cable_transport.errors import ConfigError
 
 
 def run(factory: Callable[[], Node], prog: str, args: Optional[list[str]] = None) -> int:
-    """Run one node; returns the process exit code (0, or 2 on a bad parameter)."""
-    rclpy.init(args=args)
+    """Run one node; returns the process exit code (0, or 2 on a bad configuration)."""
+    if not init_or_report(prog, args):
+        return EXIT_CONFIG
     node = None
     try:
-        node = factory()
+        try:
+            node = factory()
+        except config_errors() as exc:
+            report(prog, exc)
+            return EXIT_CONFIG
         executor = LeanExecutor()
         executor.add_node(node)
         done = getattr(node, "done", None)
@@ -28,9 +34,9 @@ def run(factory: Callable[[], Node], prog: str, args: Optional[list[str]] = None
             executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ConfigError as exc:
-        print(f"{prog}: bad parameter {exc}", file=sys.stderr)
-        return 2
+    except ConfigError as exc:  # refused later, e.g. a script read on the first tick
+        report(prog, exc)
+        return EXIT_CONFIG
     finally:
         if node is not None:
             node.destroy_node()

@@ -185,8 +185,16 @@ def hetero_team_from_dict(d: Mapping[str, Any]) -> HeteroTeam:
         if set(u) - _UAV_KEYS:
             raise ConfigError(f"{p}.{sorted(set(u) - _UAV_KEYS)[0]}", f"unknown field (allowed: {sorted(_UAV_KEYS)})")
         s = {**template, **u}
-        uavs.append(_prefixed(p, AerialRobot, mass=_require(s, p, "mass"), inertia_B=_require(s, p, "inertia"),
-                              cable_length=_require(s, p, "cable_length"), r_a_o=_require(s, p, "r")))
+        try:
+            uavs.append(_prefixed(p, AerialRobot, mass=_require(s, p, "mass"), inertia_B=_require(s, p, "inertia"),
+                                  cable_length=_require(s, p, "cable_length"), r_a_o=_require(s, p, "r")))
+        except ConfigError as exc:
+            key = exc.field.rsplit(".", 1)[-1]
+            if key in template and key not in u:  # the shared value is the bad one
+                raise ConfigError(f"uav.{key}", f"{exc.message} (the uav mapping shared by every UAV)") from None
+            if exc.message == "missing":
+                raise ConfigError(exc.field, f"missing (give it here or in the shared uav.{key})") from None
+            raise
     ground = []
     for i, g in enumerate(_mapping_list(d, "ground_robots")):
         p = f"ground_robots[{i}]"

@@ -21,6 +21,7 @@ A bad file raises ConfigError naming the field.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
@@ -149,12 +150,20 @@ def problem_from_dict(d: Mapping[str, Any], base: Path = CONFIG_DIR) -> PlanProb
         raise ConfigError("<root>", "configuration must be a mapping")
     if set(d) - _TOP:
         raise ConfigError(sorted(set(d) - _TOP)[0], f"unknown top-level field (allowed: {sorted(_TOP)})")
+    plan_name = d.get("name", "plan")
+    if not isinstance(plan_name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", plan_name):
+        raise ConfigError("name", f"must be a file-name stem (letters, digits, _ . -), got {plan_name!r}")
     if "team" not in d:
         raise ConfigError("team", "missing (path of a team YAML)")
     tp = Path(str(d["team"]))
     if not tp.is_absolute():  # next to the problem file, else a packaged team (config/)
         tp = base / tp if (base / tp).exists() or not (CONFIG_DIR / tp).exists() else CONFIG_DIR / tp
-    team = load_hetero_team(tp)
+    try:
+        team = load_hetero_team(tp)
+    except ConfigError as exc:
+        if exc.field == str(tp):  # the file itself: missing or not YAML
+            raise ConfigError("team", f"{tp}: {exc.message}") from None
+        raise
     wts = d.get("weights")
     if not isinstance(wts, (list, tuple)) or len(wts) != 3:
         raise ConfigError("weights", f"needs three numbers [gamma_1, gamma_2, gamma_3], got {wts!r}")
@@ -172,21 +181,24 @@ def problem_from_dict(d: Mapping[str, Any], base: Path = CONFIG_DIR) -> PlanProb
         raise ConfigError("grid", f"needs [n_phi, n_phidot], got {grid!r}")
     n_phi, n_phidot = _grid_check(*grid)
     ph = _section(d, "phi", {"min", "max", "min_deg", "max_deg", "start", "end", "start_deg", "end_deg"})
-    phi_min = _num("phi.min", _angle(ph, "phi", "min", 0.05))
-    phi_max = _num("phi.max", _angle(ph, "phi", "max", math.pi / 2))
+    def phi_name(key: str) -> str:  # the key the file used: phi.<key> or phi.<key>_deg
+        return f"phi.{key}_deg" if f"{key}_deg" in ph else f"phi.{key}"
+
+    phi_min = _num(phi_name("min"), _angle(ph, "phi", "min", 0.05))
+    phi_max = _num(phi_name("max"), _angle(ph, "phi", "max", math.pi / 2))
     if not phi_min < phi_max:
-        raise ConfigError("phi.min", f"must be < phi.max ({phi_min} >= {phi_max})")
+        raise ConfigError(phi_name("min"), f"must be < {phi_name('max')} ({phi_min} >= {phi_max} rad)")
     pd = _section(d, "phidot", {"max", "start", "end"})
     phidot_max = _num("phidot.max", pd.get("max", 2.0), 0.0, True)
     pdd = d.get("phiddot_max")
     pdd = None if pdd is None else _num("phiddot_max", pdd, 0.0, True)
-    bc = Boundary(phi0=_free("phi.start", _angle(ph, "phi", "start", "free")),
-                  phif=_free("phi.end", _angle(ph, "phi", "end", "free")),
+    bc = Boundary(phi0=_free(phi_name("start"), _angle(ph, "phi", "start", "free")),
+                  phif=_free(phi_name("end"), _angle(ph, "phi", "end", "free")),
                   phidot0=_free("phidot.start", pd.get("start", 0.0)),
                   phidotf=_free("phidot.end", pd.get("end", 0.0)))
-    for name, v in (("phi.start", bc.phi0), ("phi.end", bc.phif)):
+    for name, v in ((phi_name("start"), bc.phi0), (phi_name("end"), bc.phif)):
         if v is not None and not phi_min <= v <= phi_max:
-            raise ConfigError(name, f"{v} is outside [phi.min, phi.max] = [{phi_min}, {phi_max}]")
+            raise ConfigError(name, f"{v} rad is outside [phi.min, phi.max] = [{phi_min}, {phi_max}] rad")
     for name, v in (("phidot.start", bc.phidot0), ("phidot.end", bc.phidotf)):
         if v is not None and abs(v) > phidot_max:
             raise ConfigError(name, f"|{v}| exceeds phidot.max = {phidot_max}")
@@ -204,9 +216,13 @@ def problem_from_dict(d: Mapping[str, Any], base: Path = CONFIG_DIR) -> PlanProb
                           "UAVs' accelerations, so they would make l depend on phidot and phiddot (docs/PAPER2_RESULTS.md)")
     ug_lo = ug_hi = None
     if "ground" in ib:
-        gb = _section(ib, "ground", {"lo", "hi"}) if isinstance(ib["ground"], Mapping) else None
-        if gb is None or "lo" not in gb or "hi" not in gb:
+        gb = _section({"input_bounds.ground": ib["ground"]}, "input_bounds.ground", {"lo", "hi"}) \
+            if isinstance(ib["ground"], Mapping) else None
+        if gb is None:
             raise ConfigError("input_bounds.ground", "needs lo and hi, 6 numbers each")
+        for key in ("lo", "hi"):
+            if key not in gb:
+                raise ConfigError(f"input_bounds.ground.{key}", "missing (lo and hi, 6 numbers each)")
         ug = []
         for key in ("lo", "hi"):
             v = gb[key]
@@ -219,7 +235,7 @@ def problem_from_dict(d: Mapping[str, Any], base: Path = CONFIG_DIR) -> PlanProb
         if team.n_g == 0:
             raise ConfigError("input_bounds.ground", "the team has no ground robots")
     return PlanProblem(
-        name=str(d.get("name", "plan")), ug_lo=ug_lo, ug_hi=ug_hi, team=team, weights=Weights(*g), volume_kind=kind, volume_length=length,
+        name=plan_name, ug_lo=ug_lo, ug_hi=ug_hi, team=team, weights=Weights(*g), volume_kind=kind, volume_length=length,
         T=T, n_phi=n_phi, n_phidot=n_phidot, phi_min=phi_min, phi_max=phi_max, phidot_max=phidot_max,
         phiddot_max=pdd, boundary=bc, theta=theta, trajectory=trajectory_from_dict(d.get("trajectory")),
     )

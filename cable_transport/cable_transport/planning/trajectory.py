@@ -64,13 +64,14 @@ class ObjectTrajectory:
     def __post_init__(self) -> None:
         for name, items in (("segments", self.segments), ("rotations", self.rotations)):
             prev = 0.0
-            for i, s in enumerate(sorted(items, key=lambda s: s.t0)):
+            for i, s in sorted(enumerate(items), key=lambda e: e[1].t0):  # i: the index in the file
                 if not (s.t1 > s.t0 >= 0.0):
-                    raise ConfigError(f"trajectory.{name}[{i}]", f"needs 0 <= t0 < t1, got {s.t0}, {s.t1}")
+                    raise ConfigError(f"trajectory.{name}[{i}].{'t0' if s.t0 < 0.0 else 't1'}",
+                                      f"needs 0 <= t0 < t1, got {s.t0}, {s.t1}")
                 if s.t0 < prev - 1e-12:
-                    raise ConfigError(f"trajectory.{name}[{i}]", "overlaps the previous one")
+                    raise ConfigError(f"trajectory.{name}[{i}].t0", "overlaps the previous one")
                 if s.t1 > self.duration + 1e-9:
-                    raise ConfigError(f"trajectory.{name}[{i}]", f"ends after the duration {self.duration}")
+                    raise ConfigError(f"trajectory.{name}[{i}].t1", f"ends after the duration {self.duration}")
                 prev = s.t1
 
     def to_dict(self) -> dict[str, Any]:
