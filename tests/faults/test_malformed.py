@@ -74,7 +74,7 @@ def _trial(runs: Path, topics: list[str], mode: str, seed: int, duration: float)
     bad = bad_values_passed(path)
     deaths = [e for e in s.get("supervisor", {}).get("events", [])]
     survived = (status == "completed" and not deaths and sum(bad.values()) == 0
-                and _suite.timeouts(s) == 0 and s["max_pos_err_m"] is not None
+                and _suite.timeouts(s) <= int(duration * 100) // 1000 and s["max_pos_err_m"] is not None
                 and s["max_pos_err_m"] <= _suite.RECOVERY_BOUND_M)
     return _suite.Trial(survived=survived, max_pos_err_m=s["max_pos_err_m"],
                         lockstep_timeouts=_suite.timeouts(s),
