@@ -2,6 +2,7 @@
 translation into the core's Team and SimConfig (docs/GRAPH_CONTRACT.md, "Parameters")."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -148,6 +149,14 @@ class SimNodeConfig:
         return replace(inputs, thrust=thrust)
 
 
+def _check_elements(name: str, values: Any, rng: tuple[float, float]) -> None:
+    """rclpy checks the range of scalars only: every element of an array parameter must be
+    finite and inside it (ConfigError naming the parameter, not the core field it feeds)."""
+    for x in values or []:
+        if not (math.isfinite(float(x)) and rng[0] <= float(x) <= rng[1]):
+            raise ConfigError(name, f'element {x} is not a finite value in [{rng[0]:g}, {rng[1]:g}]')
+
+
 def declare_parameters(node: Node) -> SimNodeConfig:
     """Declare every parameter and build the validated configuration (ConfigError names
     the bad parameter)."""
@@ -157,6 +166,9 @@ def declare_parameters(node: Node) -> SimNodeConfig:
                            ParameterDescriptor(name=STARTUP_SUBSCRIBERS.name, read_only=True,
                                                description=STARTUP_SUBSCRIBERS.description))
     get = lambda n: node.get_parameter(n).value  # noqa: E731
+    for name, default, _, rng, _ in PARAMS:
+        if isinstance(default, list) and rng is not None:
+            _check_elements(name, get(name), rng)
     try:
         observers = tuple(t for t in (get(STARTUP_SUBSCRIBERS.name) or []) if t)
         for entry in observers:

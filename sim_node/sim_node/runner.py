@@ -21,6 +21,7 @@ from typing import Any
 import rclpy
 from cable_transport_ros.cli import answer_help
 from cable_transport_ros.executor import LeanExecutor
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
@@ -70,7 +71,7 @@ def main(args: list[str] | None = None) -> int:
             executor.spin_once(timeout_sec=deadline - time.monotonic())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ConfigError as err:
+    except (ConfigError, ParameterException) as err:  # rclpy's: wrong type, out of range
         print(f'sim_node: configuration error: {err}', file=sys.stderr)
         rc = 2
     finally:
