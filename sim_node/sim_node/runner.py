@@ -22,6 +22,7 @@ import rclpy
 from cable_transport_ros.cli import answer_help
 from cable_transport_ros.executor import LeanExecutor
 from rclpy.exceptions import ParameterException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
@@ -55,7 +56,11 @@ class _StopOnSignal:
 def main(args: list[str] | None = None) -> int:
     if answer_help('sim_node', HELP_SUMMARY, help_docs(), args, HELP_EXAMPLE, HELP_NOTES):
         return 0
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except _rclpy.RCLError as err:  # a bad --params-file or --ros-args
+        print(f'sim_node: configuration error: {err}', file=sys.stderr)
+        return 2
     handler = _StopOnSignal()
     for s in STOP_SIGNALS:
         signal.signal(s, handler)

@@ -145,7 +145,11 @@ def declare_and_load(node: Node) -> TeleopConfig:
         tilt_max=values["tilt_max_rad"] or None)
     kw = {f.name: values[f"joy.{f.name}"] for f in dataclasses.fields(JoyMapping)}
     kw["v_scale"] = tuple(kw["v_scale"])
-    mapping = JoyMapping(**kw)
+    try:
+        mapping = JoyMapping(**kw)
+    except ConfigError as err:  # JoyMapping names its field (v_scale): name the parameter
+        known = err.field.split("[")[0].split(".")[0] in kw
+        raise ConfigError(f"joy.{err.field}" if known else "joy", err.message if known else str(err)) from None
     frames = {"world": Frame.WORLD, "payload": Frame.PAYLOAD}
     if values["cmd_vel_frame"] not in frames:
         raise ConfigError("cmd_vel_frame", f"must be 'world' or 'payload', got {values['cmd_vel_frame']!r}")

@@ -32,3 +32,13 @@ def test_bad_parameter_is_one_line_naming_it(arg, name):
     assert "Traceback" not in out, out
     lines = [ln for ln in out.splitlines() if "configuration error" in ln]
     assert len(lines) == 1 and name in lines[0], out
+
+
+def test_bad_params_file_is_one_line_naming_it(tmp_path):
+    bad = tmp_path / "bad_sim.yaml"
+    bad.write_text("sim_node: {ros__parameters: [1, 2\n")
+    p = subprocess.run([SIM, "--ros-args", "--params-file", str(bad)], env=ros_env(), capture_output=True,
+                       text=True, timeout=120)
+    out = p.stdout + p.stderr
+    assert p.returncode == 2 and "Traceback" not in out, out
+    assert any("configuration error" in ln and str(bad) in ln for ln in out.splitlines()), out

@@ -114,3 +114,8 @@ def test_teleop_grid_dt_bounds_name_the_parameter(ctx):
         _teleop(ctx, grid_dt_s=GRID_DT_MIN_WORKSPACE / 2, workspace_enabled=True)
     n = _teleop(ctx, grid_dt_s=GRID_DT_MIN_WORKSPACE, workspace_enabled=True)
     n.destroy_node()
+
+
+def test_teleop_joy_mapping_errors_name_the_parameter(ctx):
+    with pytest.raises(ConfigError, match=r'^joy\.v_scale'):
+        _teleop(ctx, **{'joy.v_scale': [0.5, 0.5, 0.5]})   # 6 values wanted
