@@ -31,6 +31,7 @@ ground_lockstep.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -44,6 +45,27 @@ from .procs import executable, ros_args
 CONTROLLER_EXES = ("task_space_controller", "tension_distributor", "anchor_reference")
 _KEYS = {"name", "description", "duration_s", "control_rate_hz", "mode", "joy_script",
          "params", "num_uavs", "team_config", "plan"}
+
+
+_STEM = re.compile(r"[A-Za-z0-9_.-]+")
+# executables a scenario's params may address (node_commands and the pilots of ct_demo)
+EXECUTABLES = (*CONTROLLER_EXES, "uav_controller", "controller_container", "ground_controller",
+               "teleop_node", "joy_player", "plan_follower", "sim_node", "teleop_keyboard", "joy_reader")
+
+
+def _number(d: Mapping[str, Any], key: str) -> float:
+    v = d[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(f"scenario.{key}", f"must be a number, got {v!r}")
+    return float(v)
+
+
+def _team_file_exists(cfg: Path, name: str) -> bool:
+    """As ct_demo resolves it: the path itself, in the config directory, or a packaged core file."""
+    from cable_transport.planning.problem import CONFIG_DIR as CORE_CONFIG_DIR
+
+    p = Path(name)
+    return any(c.is_file() for c in (p, cfg / p, Path(CORE_CONFIG_DIR) / p))
 
 
 def config_dir() -> Path:
@@ -114,20 +136,34 @@ def load_scenario(name_or_path: str, cfg: Path | None = None) -> Scenario:
     for key in ("name", "duration_s", "control_rate_hz"):
         if key not in d:
             raise ConfigError(f"scenario.{key}", "missing")
+    name = d["name"]
+    if not (isinstance(name, str) and _STEM.fullmatch(name)):
+        raise ConfigError("scenario.name", f"must be a file-name stem (letters, digits, _ . -), got {name!r}")
     mode = str(d.get("mode", "lockstep"))
     if mode not in ("lockstep", "realtime"):
         raise ConfigError("scenario.mode", f"must be lockstep or realtime, got {mode!r}")
-    duration = float(d["duration_s"])
-    rate = float(d["control_rate_hz"])
+    duration = _number(d, "duration_s")
+    rate = _number(d, "control_rate_hz")
     if not duration > 0:
         raise ConfigError("scenario.duration_s", "must be > 0")
     if not 1.0 <= rate <= 1000.0:
         raise ConfigError("scenario.control_rate_hz", "must be in [1, 1000]")
+    num_uavs = d.get("num_uavs", 8)
+    if isinstance(num_uavs, bool) or not isinstance(num_uavs, int) or num_uavs < 1:
+        raise ConfigError("scenario.num_uavs", f"must be an integer >= 1, got {num_uavs!r}")
     params = d.get("params") or {}
     if not isinstance(params, dict) or not all(isinstance(v, dict) for v in params.values()):
         raise ConfigError("scenario.params", "must map executable names to parameter mappings")
+    unknown_exe = sorted(set(params) - set(EXECUTABLES))
+    if unknown_exe:
+        raise ConfigError(f"scenario.params.{unknown_exe[0]}", f"not an executable of the graph (known: {list(EXECUTABLES)})")
     _check_faults(params.get("sim_node") or {}, duration)
     script = d.get("joy_script")
+    if script is not None and not (isinstance(script, str) and (cfg / script).is_file()):
+        raise ConfigError("scenario.joy_script", f"no such file {script!r} in {cfg}")
+    team_file = d.get("team_config")
+    if team_file and not (isinstance(team_file, str) and _team_file_exists(cfg, team_file)):
+        raise ConfigError("scenario.team_config", f"no such file {team_file!r} (a path, or in {cfg} or the core's config)")
     plan = d.get("plan")
     if plan is not None and (not isinstance(plan, dict) or "problem" not in plan
                              or set(plan) - {"problem", "grid", "phiddot_max"}):
@@ -143,7 +179,7 @@ def load_scenario(name_or_path: str, cfg: Path | None = None) -> Scenario:
         mode=mode,
         joy_script=(cfg / script) if script else None,
         params=params,
-        num_uavs=int(d.get("num_uavs", 8)),
+        num_uavs=num_uavs,
         team_config=str(d.get("team_config", "") or ""),
         source=path,
     )

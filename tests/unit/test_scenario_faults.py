@@ -28,3 +28,33 @@ def test_bad_fault_windows_name_the_field(tmp_path, sim, field):
                                     "params": {"sim_node": sim}}))
     with pytest.raises(ConfigError, match=f"scenario.params.sim_node.{field}"):
         load_scenario(str(path))
+
+
+@pytest.mark.parametrize("change, field", [
+    ({"duration_s": "abc"}, "duration_s"),
+    ({"control_rate_hz": "abc"}, "control_rate_hz"),
+    ({"name": ""}, "name"),
+    ({"name": "a/b"}, "name"),
+    ({"num_uavs": 0}, "num_uavs"),
+    ({"num_uavs": 2.5}, "num_uavs"),
+    ({"num_uavs": "x"}, "num_uavs"),
+    ({"joy_script": "no_such_script.yaml"}, "joy_script"),
+    ({"joy_script": 5}, "joy_script"),
+    ({"team_config": "no_such_team.yaml"}, "team_config"),
+    ({"params": {"no_such_node": {"x": 1}}}, "params.no_such_node"),
+])
+def test_bad_scenario_fields_name_the_field(tmp_path, change, field):
+    from cable_transport_tools.scenario import config_dir
+
+    doc = {"name": "ok", "duration_s": 10.0, "control_rate_hz": 100, "joy_script": "pilot_session.yaml", **change}
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError, match=f"^scenario.{field}"):
+        load_scenario(str(path), config_dir())
+
+
+def test_packaged_scenarios_load():
+    from cable_transport_tools.scenario import list_scenarios
+
+    for name in list_scenarios():
+        assert load_scenario(name).name == name
