@@ -19,6 +19,8 @@ the console script would do, at ~30 ms a case); ``process`` starts the real exec
 output, no "Traceback"): a representative set by default (~20 starts), every node case under
 ``CT_FAULTS=full``.
 
+Also per node: one misspelled parameter name (rclpy drops an undeclared override silently).
+
 Known failures whose fix lies in a file another engineer is editing are xfail (reason names
 the file), strictly: a known failure that passes fails the test, so the list stays true.
 """
@@ -606,9 +608,20 @@ def node_params(exe: str) -> list[Param]:
     return controller_params(exe)
 
 
+def misspelled(name: str) -> str:
+    """``name`` with its first vowel after the first character dropped (control -> contrl)."""
+    i = next(i for i, ch in enumerate(name) if i > 0 and ch in "aeiou")
+    return name[:i] + name[i + 1:]
+
+
 def node_cases(family: str) -> list[Case]:
     cases = []
     for exe in NODE_EXES[family]:
+        # a misspelled parameter: the intended one is silently left at its default
+        p0 = next(p for p in node_params(exe) if _is_num(p.default))
+        typo = misspelled(p0.name)
+        cases.append(Case(family, f"{exe} -p {typo}:={_text(p0.default)} (misspelled {p0.name})", typo, "unknown",
+                          "main", (exe, [*BASE_ARGS.get(exe, []), "-p", f"{typo}:={_text(p0.default)}"])))
         for p in node_params(exe):
             if exe == "ground_controller" and p.name == "team_config":
                 continue  # the base arguments give it
@@ -733,10 +746,13 @@ def run_process(argv: list[str], field_name: str, timeout: float = PROC_TIMEOUT_
 
 def run_processes(cases: list[Case]) -> dict[str, Outcome]:
     def one(c: Case) -> Outcome:
-        if c.spec[0] in MAINS:
-            exe, argv = c.spec
-            return run_process([str(BIN / exe), "--ros-args", *argv], c.field)
-        return run_process(c.spec, c.field, timeout=120.0)
+        try:
+            if c.spec[0] in MAINS:
+                exe, argv = c.spec
+                return run_process([str(BIN / exe), "--ros-args", *argv], c.field)
+            return run_process(c.spec, c.field, timeout=120.0)
+        except Exception as exc:  # noqa: BLE001 -- one case's harness failure is that case's
+            return Outcome(False, False, False, f"harness: {type(exc).__name__}: {exc}")
 
     with ThreadPoolExecutor(max_workers=2) as pool:  # 2 cores
         return dict(zip([c.id for c in cases], pool.map(one, cases)))
@@ -747,10 +763,10 @@ def run_processes(cases: list[Case]) -> dict[str, Outcome]:
 # ---------------------------------------------------------------------------------------------
 SCENARIO_PY = "cable_transport_tools/scenario.py (in use by another engineer)"
 SIM_PARAMS = "sim_node/sim_node/params.py (in use by another engineer)"
-SIM_RUNNER = "sim_node/sim_node/runner.py (in use by another engineer)"
 CTL_COMMON = "controller_node/controller_node/common.py run_node (in use by another engineer)"
 TELEOP_PARAMS = "teleop_node/teleop_node/params.py (in use by another engineer)"
-DEMO_PY = "cable_transport_tools/demo.py main (in use by another engineer)"
+
+
 def _param(c: Case) -> tuple[str, str]:
     """(name, value text) of a node case's bad ``-p``."""
     name, _, value = c.spec[1][-1].partition(":=")
@@ -761,46 +777,25 @@ def _id(pattern: str) -> Callable[[Case], bool]:
     return lambda c: re.search(pattern, c.id) is not None
 
 
-def _sim_rclpy(c: Case) -> bool:
-    """Cases that rclpy's declare_parameter refuses (type, a scalar's descriptor range)."""
-    if c.level == "process" and "--params-file" in c.spec[1]:
-        return c.kind == "type"
-    return c.kind == "type" or (c.kind in ("nan", "range") and not _param(c)[1].startswith("["))
-
-
 # (family, predicate, reason); first match wins
 KNOWN: list[tuple[str, Callable[[Case], bool], str]] = [
-    ("scenario", _id(r"^(process: )?(duration_s|control_rate_hz) type "),
-     f"float() raises a ValueError that does not name the field: {SCENARIO_PY}"),
-    ("scenario", _id(r"^(process: )?name range "), f"name is not checked to be a file-name stem: {SCENARIO_PY}"),
-    ("scenario", _id(r"^(process: )?num_uavs "),
-     f"num_uavs is not checked (int() ValueError without the name; 0, -1, 2.5 accepted): {SCENARIO_PY}"),
-    ("scenario", _id(r"^(process: )?joy_script "),
-     f"joy_script is not checked to exist; a number raises TypeError (traceback): {SCENARIO_PY}"),
-    ("scenario", _id(r"^(process: )?team_config "), f"team_config is not checked to be an existing file: {SCENARIO_PY}"),
-    ("scenario", _id(r"^(process: )?params range "), f"params of unknown executables are ignored: {SCENARIO_PY}"),
-    ("scenario", _id(r"^(process: )?params\."), f"params are not checked against the nodes' parameter specs: {SCENARIO_PY}"),
+    ("scenario", lambda c: c.level == "api" and c.id.startswith("params."),
+     f"params are not checked against the nodes' parameter specs at load (ct_demo reports the node's refusal): {SCENARIO_PY}"),
     ("scenario", _id(r"^(process: )?plan\.(zz_unknown|problem missing)"),
      f"the plan error does not name the key: {SCENARIO_PY}"),
     ("scenario", _id(r"^(process: )?plan\.(problem|grid|phiddot_max) "),
      f"plan entries are checked only when ct_demo plans: {SCENARIO_PY}"),
-    ("sim_node", _id(r"--params-file <"), f"rclpy.init's RCLError on a bad params file escapes main: {SIM_RUNNER}"),
+    ("*", lambda c: c.kind == "unknown" and c.level in ("main", "process") and "misspelled" in c.id,
+     "rclpy silently ignores an override of an undeclared parameter (the intended one keeps its default); "
+     "a check needs the node's own --params-file section (a /** file is shared by every controller): "
+     f"{SIM_PARAMS}, {CTL_COMMON}, {TELEOP_PARAMS}"),
     ("controllers", _id(r"--params-file <"), f"rclpy.init's RCLError on a bad params file escapes main: {CTL_COMMON}"),
-    ("sim_node", lambda c: c.kind == "nan" and _param(c)[0] in ("wind", "disturbance_force"),
-     f"the NaN is reported under the core's name (wind_W, force_payload_W): {SIM_PARAMS}"),
-    ("sim_node", lambda c: c.kind == "element" and _param(c)[0] in ("wind", "disturbance_force"),
-     f"array elements are not checked against the descriptor range (rclpy checks scalars only): {SIM_PARAMS}"),
-    ("sim_node", lambda c: c.kind == "nan" and _param(c)[0] == "disturbance_window_s",
-     f"a NaN window passes the start <= end check: {SIM_PARAMS}"),
-    ("sim_node", _sim_rclpy, f"rclpy's ParameterException (wrong type, out of range) escapes main: {SIM_RUNNER}"),
-    ("teleop", lambda c: c.kind == "length" and _param(c)[0] == "joy.v_scale",
-     f"JoyMapping's length error names v_scale, not the parameter joy.v_scale: {TELEOP_PARAMS}"),
 ]
 
 
 def known_failure(c: Case) -> str | None:
     for fam, pred, reason in KNOWN:
-        if fam == c.family and pred(c):
+        if fam in ("*", c.family) and pred(c):
             return reason
     return None
 
@@ -811,7 +806,8 @@ def known_failure(c: Case) -> str | None:
 def record(c: Case, o: Outcome) -> None:
     RESULTS[c.family].append((c.id, _suite.Trial(survived=o.ok, extra={
         "case": c.id, "field": c.field, "kind": c.kind, "level": c.level, "named": o.named,
-        "nonzero_exit": o.nonzero, "traceback": o.traceback, "output": o.text[-400:]})))
+        "nonzero_exit": o.nonzero, "traceback": o.traceback,
+        **({} if o.ok else {"output": o.text[-300:], "known": known_failure(c)})})))
     reason = known_failure(c)
     if reason and o.ok:
         pytest.fail(f"known failure now passes (remove it from known_failure): {c.id}")
@@ -929,8 +925,8 @@ def test_node_cases_cover_every_parameter() -> None:
 
 
 @pytest.fixture(scope="module")
-def main_outcomes(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Outcome]:
-    cases = [c for fam in NODE_MAIN.values() for c in fam]
+def main_outcomes(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Outcome]:
+    cases = _selected(request, "test_node_parameter", [c for fam in NODE_MAIN.values() for c in fam])
     return run_main_cases(cases, tmp_path_factory.mktemp("main"))
 
 
@@ -995,7 +991,7 @@ def process_cases(tmp: Path) -> list[Case]:
                 f = tmp / f"{name}_{len(out)}.yaml"
                 docs = scenario_docs() if name == "scenario" else plan_docs()
                 f.write_text(yaml.safe_dump(mutated(docs[variant], path, bad)))
-                argv = ([str(BIN / "ct_demo"), str(f), "--runs-dir", str(tmp / "runs"), "--duration", "1",
+                argv = ([str(BIN / "ct_demo"), str(f), "--runs-dir", str(tmp / f"runs_{len(out)}"), "--duration", "1",
                          "--no-figures"] if name == "scenario"
                         else [str(BIN / "ct_plan"), str(f), "--out", str(tmp / "plan_out"), "--no-figures"])
                 out.append(Case(name, f"process: {c.id}", c.field, c.kind, "process", argv))
@@ -1014,11 +1010,19 @@ _PROC_TMP.mkdir(parents=True, exist_ok=True)
 PROCESS = process_cases(_PROC_TMP)
 
 
+def _selected(request: pytest.FixtureRequest, test: str, cases: list[Case]) -> list[Case]:
+    """The cases of ``test`` this session runs (all, or what -k selected)."""
+    ids = {it.callspec.params["case"].id for it in request.session.items
+           if getattr(it, "originalname", "") == test and hasattr(it, "callspec")}
+    return [c for c in cases if c.id in ids]
+
+
 @pytest.fixture(scope="module")
-def process_outcomes() -> dict[str, Outcome]:
+def process_outcomes(request: pytest.FixtureRequest) -> dict[str, Outcome]:
+    cases = _selected(request, "test_executable", PROCESS)
     t0 = time.monotonic()
-    out = run_processes(PROCESS)
-    print(f"\n{len(PROCESS)} executable starts in {time.monotonic() - t0:.1f} s")
+    out = run_processes(cases)
+    print(f"\n{len(cases)} executable starts in {time.monotonic() - t0:.1f} s")
     return out
 
 
