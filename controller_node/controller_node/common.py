@@ -299,10 +299,10 @@ class ReferenceTracker:
     """Latest payload reference and its use at a state's stamp (task space, anchor reference).
 
     ``at(t, fallback)``: fresh (age <= ``timeout_s``, or timeout 0) -> the reference
-    extrapolated to t (second order). Stale -> hold: the reference extrapolated to the moment
-    it went stale (stamp + timeout), with zero twist and acceleration, kept until a new
-    reference arrives; before any reference, ``fallback`` (e.g. the first measured pose).
-    Returns ``(reference or None, stale)``.
+    extrapolated to t (second order). Stale -> the reference extrapolated to the moment it
+    went stale (stamp + timeout), then braked to rest at constant deceleration
+    (conversions.braking_reference) and held, until a new reference arrives; before any
+    reference, ``fallback`` (e.g. the first measured pose). Returns ``(reference or None, stale)``.
     """
 
     def __init__(self, timeout_s: float) -> None:
@@ -320,7 +320,7 @@ class ReferenceTracker:
         return True
 
     def at(self, t: float, fallback: Any = None) -> tuple[Any, bool]:
-        from .conversions import extrapolate_reference, hold_reference
+        from .conversions import braking_reference, extrapolate_reference
 
         wd = self.watchdog
         if self.ref is not None and not wd.stale(t):
@@ -328,8 +328,8 @@ class ReferenceTracker:
         if self.held is None:
             if self.ref is None:
                 return fallback, True
-            self.held = hold_reference(extrapolate_reference(self.ref, wd.timeout_s))
-        return self.held, True
+            self.held = extrapolate_reference(self.ref, wd.timeout_s)  # where it went stale
+        return braking_reference(self.held, t - (wd.last + wd.timeout_s)), True
 
 
 class WallWatchdog:

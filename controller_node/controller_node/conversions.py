@@ -299,6 +299,35 @@ def extrapolate_reference(ref: PayloadReference, dt: float) -> PayloadReference:
                             omegadot_W=np.array(ref.omegadot_W, dtype=float))
 
 
+# [m/s^2], [rad/s^2] deceleration of a stale reference to rest (the teleop filter's default
+# a_max): a step to zero twist asked a moving payload for an infeasible wrench (fault suite:
+# the teleop node killed during a 0.3 m/s transport left 2-5 cables taut and up to 2 m error)
+STALE_BRAKE_LINEAR = 0.5
+STALE_BRAKE_ANGULAR = 0.5
+
+
+def braking_reference(ref: PayloadReference, tau: float, a_lin: float = STALE_BRAKE_LINEAR,
+                      a_ang: float = STALE_BRAKE_ANGULAR) -> PayloadReference:
+    """``ref`` (the reference where it went stale) ``tau`` [s] later, braked to rest at constant
+    deceleration along its velocity and angular velocity (``a_lin`` [m/s^2], ``a_ang``
+    [rad/s^2]), then held: the pose reached with zero twist and acceleration."""
+    tau = max(0.0, float(tau))
+
+    def brake(v0: Array, decel: float) -> tuple[Array, Array, Array]:
+        speed = float(np.linalg.norm(v0))
+        if speed == 0.0:
+            return np.zeros(3), np.zeros(3), np.zeros(3)
+        T = speed / decel
+        if tau >= T:
+            return v0 * (0.5 * T), np.zeros(3), np.zeros(3)
+        return v0 * (tau - 0.5 * tau * tau / T), v0 * (1.0 - tau / T), -v0 / T
+
+    dp, v, a = brake(np.asarray(ref.v_W, dtype=float), a_lin)
+    dth, w, dw = brake(np.asarray(ref.omega_W, dtype=float), a_ang)
+    return PayloadReference(p_W=np.asarray(ref.p_W, dtype=float) + dp, R_WL=so3_exp(dth) @ ref.R_WL,
+                            v_W=v, omega_W=w, a_W=a, omegadot_W=dw)
+
+
 def hold_reference(ref: PayloadReference) -> PayloadReference:
     """The same pose with zero twist and acceleration (stale reference: hold the last pose)."""
     z = np.zeros(3)

@@ -178,12 +178,16 @@ def test_task_space_stale_reference_holds_pose(h: Harness):
     pr.publish(ref)
     h.until(lambda: node._refs.ref is not None, 5.0)
     ps.publish(hover_state(1, 1.05))  # fresh: extrapolated 5 cm ahead, velocity error 1 m/s
-    ps.publish(hover_state(2, 2.0))   # stale: hold the pose extrapolated once, zero twist
-    assert h.until(lambda: len(out) >= 2)
+    ps.publish(hover_state(2, 2.0))   # stale since 1.1 s: braking at 0.5 m/s^2 from 1 m/s
+    ps.publish(hover_state(3, 4.0))   # at rest since 3.1 s, 1 m past the stale point
+    assert h.until(lambda: len(out) >= 3)
     assert out[0].pose_error[0] == pytest.approx(0.05) and out[0].twist_error[0] == pytest.approx(1.0)
-    assert out[1].twist_error[0] == pytest.approx(0.0)
-    assert out[1].pose_error[0] == pytest.approx(0.1)  # held where it went stale (stamp + timeout)
-    assert node.health.counters.extra['reference_stale_ticks'] == 1
+    tau = 0.9  # s since it went stale (stamp + timeout)
+    assert out[1].twist_error[0] == pytest.approx(1.0 - 0.5 * tau)
+    assert out[1].pose_error[0] == pytest.approx(0.1 + tau - 0.25 * tau * tau)
+    assert out[2].twist_error[0] == pytest.approx(0.0)
+    assert out[2].pose_error[0] == pytest.approx(0.1 + 1.0)  # then held at rest
+    assert node.health.counters.extra['reference_stale_ticks'] == 2
 
 
 def test_tension_distributor_static_solution_and_infeasible(h: Harness):

@@ -205,3 +205,27 @@ def test_is_finite_msg_covers_every_body_state_float():
                 obj = getattr(obj, part)
             setattr(obj, attr, value)
             assert not cv.is_finite_msg(msg), (owner, attr, value)
+
+
+def test_braking_reference_stops_at_constant_deceleration():
+    """A stale reference brakes to rest (0.5 m/s^2, 0.5 rad/s^2) and is then held: position
+    and orientation are the integrals of the braked twist (finite differences agree)."""
+    import numpy as np
+
+    from cable_transport.control.task_space import PayloadReference
+    from cable_transport.geometry import so3_exp, so3_log
+
+    ref = PayloadReference(p_W=np.array([1.0, 2.0, 3.0]), R_WL=so3_exp(np.array([0.1, -0.2, 0.3])),
+                           v_W=np.array([0.3, -0.4, 0.0]), omega_W=np.array([0.0, 0.2, 0.0]),
+                           a_W=np.array([0.1, 0.0, 0.0]), omegadot_W=np.zeros(3))
+    b0 = cv.braking_reference(ref, 0.0)
+    assert np.allclose(b0.v_W, ref.v_W) and np.allclose(b0.p_W, ref.p_W)
+    assert np.allclose(np.linalg.norm(b0.a_W), cv.STALE_BRAKE_LINEAR)
+    h = 1e-6
+    for tau in (0.2, 0.5, 0.9):
+        b, b2 = cv.braking_reference(ref, tau), cv.braking_reference(ref, tau + h)
+        assert np.allclose((b2.p_W - b.p_W) / h, b.v_W, atol=1e-5)
+        assert np.allclose(so3_log(b2.R_WL @ b.R_WL.T) / h, b.omega_W, atol=1e-5)
+    end = cv.braking_reference(ref, 5.0)  # 1 s to stop from 0.5 m/s
+    assert np.allclose(end.v_W, 0.0) and np.allclose(end.a_W, 0.0) and np.allclose(end.omega_W, 0.0)
+    assert np.allclose(end.p_W, ref.p_W + ref.v_W * 0.5)  # v0 T / 2
