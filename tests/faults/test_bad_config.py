@@ -930,6 +930,7 @@ def main_outcomes(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempP
     return run_main_cases(cases, tmp_path_factory.mktemp("main"))
 
 
+@pytest.mark.timeout(1200)  # the first case's setup runs the whole main() sweep
 @pytest.mark.parametrize("case", [c for fam in NODE_MAIN.values() for c in fam], ids=lambda c: f"{c.family}: {c.id}")
 def test_node_parameter(case: Case, main_outcomes: dict[str, Outcome]) -> None:
     record(case, main_outcomes[case.id])
@@ -1013,7 +1014,8 @@ PROCESS = process_cases(_PROC_TMP)
 def _selected(request: pytest.FixtureRequest, test: str, cases: list[Case]) -> list[Case]:
     """The cases of ``test`` this session runs (all, or what -k selected)."""
     ids = {it.callspec.params["case"].id for it in request.session.items
-           if getattr(it, "originalname", "") == test and hasattr(it, "callspec")}
+           if getattr(it, "originalname", "") == test and hasattr(it, "callspec")
+           and getattr(it, "module", None) is request.module}
     return [c for c in cases if c.id in ids]
 
 
@@ -1026,6 +1028,7 @@ def process_outcomes(request: pytest.FixtureRequest) -> dict[str, Outcome]:
     return out
 
 
+@pytest.mark.timeout(3600)  # the first case's setup starts every executable (FULL: ~400)
 @pytest.mark.parametrize("case", PROCESS, ids=lambda c: f"{c.family}: {c.id}")
 def test_executable(case: Case, process_outcomes: dict[str, Outcome]) -> None:
     record(case, process_outcomes[case.id])
