@@ -40,8 +40,10 @@ CLASSES = ('nan', 'inf', 'zero_quaternion', 'wrong_size', 'empty_arrays', 'unkno
 
 QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
                  durability=DurabilityPolicy.VOLATILE)
-QOS_BEST_EFFORT = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT,
-                             history=HistoryPolicy.KEEP_LAST, depth=10)
+# the strongest offer matches every subscriber: reliable for the best-effort and reliable
+# ones, transient local for the latched /internal_motion (a volatile offer reached nobody)
+QOS_LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def _stamp(msg: Any, t: float, frame: str = 'world') -> None:
@@ -330,10 +332,10 @@ def _internal_motion(kind: str, tick: int, t: float) -> InternalMotion | None:
 
 def makers() -> dict[str, tuple[type, Callable[[str, int, float], Any], QoSProfile]]:
     out: dict[str, tuple[type, Callable[[str, int, float], Any], QoSProfile]] = {
-        '/joy': (Joy, _joy, QOS_BEST_EFFORT),
-        '/teleop/cmd_vel': (Twist, _twist, QOS_BEST_EFFORT),
+        '/joy': (Joy, _joy, QOS),
+        '/teleop/cmd_vel': (Twist, _twist, QOS),
         '/payload/reference': (PayloadReference, _reference, QOS),
-        '/internal_motion': (InternalMotion, _internal_motion, QOS),
+        '/internal_motion': (InternalMotion, _internal_motion, QOS_LATCHED),
         '/sim/state': (SystemState, _state, QOS),
         '/task_space/command': (TaskSpaceCommand, _task_space, QOS),
         '/tensions': (TensionVector, _tensions, QOS),
