@@ -283,7 +283,7 @@ def _joy(kind: str, tick: int, t: float) -> Joy | None:
     j = Joy()
     _stamp(j, t, '')
     j.axes = [0.0] * 8
-    j.buttons = [0] * 12
+    j.buttons = [0] * 11  # the default mapping's pad (teleop.yaml joy.n_buttons)
     if kind == 'nan':
         j.axes[1] = NAN
     elif kind == 'inf':
@@ -294,8 +294,8 @@ def _joy(kind: str, tick: int, t: float) -> Joy | None:
         j.axes, j.buttons = [], []
     elif kind == 'huge_value':
         j.axes = [1e9] * 8
-    elif kind == 'stamp_future':
-        _stamp(j, t + 1e6, '')
+    elif kind == 'unknown_enum':  # a button value that is neither 0 nor 1
+        j.buttons[4] = 7
     elif kind != 'valid':
         return None
     return j

@@ -40,6 +40,10 @@ def _problem(topic: str, msg):
         return v.tensions_problem(msg, M, RATE)
     if topic.endswith('/anchor_reference'):
         return v.anchor_problem(msg, int(topic[4]), RATE)
+    if topic == '/joy':  # teleop_node's check
+        from cable_transport.teleop.mapping import JoyMapping, validate_joy
+
+        return validate_joy(JoyMapping(), list(msg.axes), list(msg.buttons))
     if topic.endswith('/command'):
         from sim_node.conversions import command_is_valid
 
@@ -48,7 +52,7 @@ def _problem(topic: str, msg):
     raise KeyError(topic)
 
 
-CHECKED = ['/sim/state', '/payload/reference', '/task_space/command', '/tensions',
+CHECKED = ['/joy', '/sim/state', '/payload/reference', '/task_space/command', '/tensions',
            '/uav3/anchor_reference', '/uav3/command', '/uav5/command']
 
 
@@ -56,7 +60,7 @@ CHECKED = ['/sim/state', '/payload/reference', '/task_space/command', '/tensions
 def test_every_injected_class_is_rejected_and_the_valid_message_passes(topic):
     _typ, make, _qos = inject.makers()[topic]
     classes = [k for k in inject.CLASSES if make(k, TICK, T) is not None]
-    assert len(classes) >= 7, classes  # the suite exercises most classes on every topic
+    assert len(classes) >= (5 if topic == '/joy' else 7), classes  # most classes on every topic
     for kind in classes:
         assert _problem(topic, make(kind, TICK, T)) is not None, (topic, kind)
     assert _problem(topic, make('valid', TICK, T)) is None
