@@ -61,3 +61,60 @@ def test_join_refuses_its_own_input(tmp_path: Path):
         assert "differ" in str(exc)
     else:
         raise AssertionError("join wrote over its input")
+
+
+def _dying(tmp_path: Path):
+    import sys
+
+    from cable_transport_tools.procs import NodeProcesses
+
+    procs = NodeProcesses({"PATH": "/usr/bin:/bin"}, tmp_path / "logs")
+    argv = [sys.executable, "-c", "import os, signal; print('bye', flush=True); os.kill(os.getpid(), signal.SIGKILL)"]
+    return procs, argv
+
+
+def _poll_until(sup, procs, predicate, timeout=20.0):
+    import time
+
+    end = time.monotonic() + timeout
+    out = None
+    while time.monotonic() < end:
+        out = sup.poll(1.5)
+        if predicate(out):
+            return out
+        time.sleep(0.05)
+    return out
+
+
+def test_supervisor_restarts_then_gives_up(tmp_path: Path):
+    from cable_transport_tools.supervise import Supervisor
+
+    procs, argv = _dying(tmp_path)
+    said: list[str] = []
+    with procs:
+        procs.start("task_space_controller", argv)
+        sup = Supervisor(procs, {"task_space_controller": argv}, tmp_path / "run.mcap", lambda p: argv,
+                         "restart", max_restarts=2, say=said.append)
+        out = _poll_until(sup, procs, lambda o: o is not None)
+    assert out == "stopped: task_space_controller killed by SIGKILL (restarted 2 times already)"
+    assert sup.restarts == {"task_space_controller": 2}
+    assert [e["action"] for e in sup.events] == ["restarted", "restarted", "stop"]
+    assert said[0].startswith("ct_demo: task_space_controller killed by SIGKILL at sim 1.50 s")
+    assert "bye" in said[0]  # its last log lines
+    log = (tmp_path / "logs" / "task_space_controller.log").read_text()
+    assert log.count("restarted by the supervisor") == 2
+
+
+def test_supervisor_stop_policy_and_normal_exits(tmp_path: Path):
+    import sys
+
+    from cable_transport_tools.supervise import Supervisor
+
+    procs, argv = _dying(tmp_path)
+    with procs:
+        procs.start("joy_player", [sys.executable, "-c", "pass"])  # exit 0: nothing to do
+        procs.start("ct_record", argv)
+        sup = Supervisor(procs, {}, tmp_path / "run.mcap", lambda p: argv, "stop", say=lambda _t: None)
+        out = _poll_until(sup, procs, lambda o: o is not None)
+    assert out == "stopped: ct_record killed by SIGKILL"
+    assert [e["process"] for e in sup.events] == ["ct_record"] and not sup.restarts
