@@ -484,8 +484,12 @@ def node_help(prog: str, doc: str, specs: Callable[[Team], list[ParamSpec]],
 def run_node(node_factory: Callable[[], Node | Sequence[Node]], args: Optional[list[str]] = None) -> int:
     """init, construct (one node or several), spin one LeanExecutor; Ctrl-C and
     SIGTERM (ExternalShutdownException) end it cleanly; finally destroy and try_shutdown.
-    Returns the process exit code (0, or 1 if construction failed)."""
-    rclpy.init(args=args)
+    Returns the process exit code (0, 1 if construction failed, 2 if the ROS arguments are
+    bad: a missing or unparsable ``--params-file``, named on stderr without a traceback)."""
+    from cable_transport_ros.config_errors import EXIT_CONFIG, init_or_report
+
+    if not init_or_report('controller_node', args):
+        return EXIT_CONFIG
     nodes: list[Node] = []
     executor = LeanExecutor()  # ~260 us less CPU per message than SingleThreadedExecutor
     code = 0

@@ -789,7 +789,6 @@ KNOWN: list[tuple[str, Callable[[Case], bool], str]] = [
      "rclpy silently ignores an override of an undeclared parameter (the intended one keeps its default); "
      "a check needs the node's own --params-file section (a /** file is shared by every controller): "
      f"{SIM_PARAMS}, {CTL_COMMON}, {TELEOP_PARAMS}"),
-    ("controllers", _id(r"--params-file <"), f"rclpy.init's RCLError on a bad params file escapes main: {CTL_COMMON}"),
 ]
 
 
