@@ -57,12 +57,20 @@ def joy_arrays(msg: Joy) -> Tuple[Sequence[float], Sequence[int]]:
     return [float(a) for a in msg.axes], [int(b) for b in msg.buttons]
 
 
+# [m/s, rad/s] a twist beyond this is garbage, not a pilot's (the filter would clip it to
+# v_max and fly it): rejected like a non-finite one (cable_transport_ros.validate.RATE_LIMIT)
+TWIST_LIMIT = 1e3
+
+
 def twist_to_velocity(msg: Twist) -> Tuple[Optional[Array], Optional[str]]:
-    """geometry_msgs/Twist -> ((6,) [m/s, rad/s], None) or (None, reason) if not finite."""
+    """geometry_msgs/Twist -> ((6,) [m/s, rad/s], None) or (None, reason) if not finite or
+    beyond TWIST_LIMIT."""
     v = np.array([msg.linear.x, msg.linear.y, msg.linear.z,
                   msg.angular.x, msg.angular.y, msg.angular.z], dtype=float)
     if not np.all(np.isfinite(v)):
         return None, f"non-finite twist {v.tolist()}"
+    if np.any(np.abs(v) > TWIST_LIMIT):
+        return None, f"twist beyond {TWIST_LIMIT:g} m/s or rad/s: {v.tolist()}"
     return v, None
 
 

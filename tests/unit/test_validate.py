@@ -40,6 +40,10 @@ def _problem(topic: str, msg):
         return v.tensions_problem(msg, M, RATE)
     if topic.endswith('/anchor_reference'):
         return v.anchor_problem(msg, int(topic[4]), RATE)
+    if topic == '/teleop/cmd_vel':  # teleop_node's check
+        from teleop_node.conversions import twist_to_velocity
+
+        return twist_to_velocity(msg)[1]
     if topic == '/joy':  # teleop_node's check
         from cable_transport.teleop.mapping import JoyMapping, validate_joy
 
@@ -52,7 +56,7 @@ def _problem(topic: str, msg):
     raise KeyError(topic)
 
 
-CHECKED = ['/joy', '/sim/state', '/payload/reference', '/task_space/command', '/tensions',
+CHECKED = ['/joy', '/teleop/cmd_vel', '/sim/state', '/payload/reference', '/task_space/command', '/tensions',
            '/uav3/anchor_reference', '/uav3/command', '/uav5/command']
 
 
@@ -60,7 +64,7 @@ CHECKED = ['/joy', '/sim/state', '/payload/reference', '/task_space/command', '/
 def test_every_injected_class_is_rejected_and_the_valid_message_passes(topic):
     _typ, make, _qos = inject.makers()[topic]
     classes = [k for k in inject.CLASSES if make(k, TICK, T) is not None]
-    assert len(classes) >= (5 if topic == '/joy' else 7), classes  # most classes on every topic
+    assert len(classes) >= {'/joy': 5, '/teleop/cmd_vel': 3}.get(topic, 7), classes
     for kind in classes:
         assert _problem(topic, make(kind, TICK, T)) is not None, (topic, kind)
     assert _problem(topic, make('valid', TICK, T)) is None
