@@ -12,6 +12,7 @@ Policy (``on_failure``):
   the wall clock cannot wait and the gap is stated. (SIGSTOP of sim_node was tried: a stopped
   process answers no DDS discovery, so the new recorder could not find its topics.) At the end the parts, complete or cut short, are joined into the run's file (:func:`finish_recording`), so the
   report covers everything that was recorded and the gap is stated.
+- A process that exits with 2 (a node's configuration error) is not restarted: the run stops.
 - ``stop``: the first death stops the run cleanly (status ``stopped: ...``); the summary is
   still written from what was recorded.
 sim_node dying always ends the run (there is no physics to go on with).
@@ -29,6 +30,7 @@ from .procs import NodeProcesses
 
 POLICIES = ("restart", "stop")
 RECORDER = "ct_record"
+EXIT_CONFIG = 2  # a node's "bad configuration" exit (cable_transport_ros.config_errors): a restart cannot help
 # what a restarted recorder must have subscribed to before a held simulator goes on
 RECORDED_EVERY_TICK = ("/sim/state_true", "/sim/state", "/sim/applied_commands", "/payload/reference",
                        "/task_space/command", "/tensions", "/anchor_references")
@@ -89,11 +91,12 @@ class Supervisor:
             self.events.append(event)
             tail = self.procs.log_tail(name, 5)
             self.say(f"ct_demo: {name} {how} at sim {sim_time:.2f} s" + (f"; its last lines:\n{tail}" if tail else ""))
-            if name in NOT_RESTARTED or self.on_failure == "stop" \
+            if name in NOT_RESTARTED or self.on_failure == "stop" or rc == EXIT_CONFIG \
                     or self.restarts.get(name, 0) >= self.max_restarts:
                 self.procs.forget(name)
-                why = "" if self.on_failure == "stop" or name in NOT_RESTARTED else \
-                    f" (restarted {self.max_restarts} times already)"
+                why = (" (a configuration error: see its last lines)" if rc == EXIT_CONFIG else
+                       "" if self.on_failure == "stop" or name in NOT_RESTARTED else
+                       f" (restarted {self.max_restarts} times already)")
                 return f"stopped: {name} {how}{why}"
             self.restarts[name] = self.restarts.get(name, 0) + 1
             if name == RECORDER:

@@ -118,3 +118,20 @@ def test_supervisor_stop_policy_and_normal_exits(tmp_path: Path):
         out = _poll_until(sup, procs, lambda o: o is not None)
     assert out == "stopped: ct_record killed by SIGKILL"
     assert [e["process"] for e in sup.events] == ["ct_record"] and not sup.restarts
+
+
+def test_supervisor_does_not_restart_a_configuration_error(tmp_path: Path):
+    import sys
+
+    from cable_transport_tools.procs import NodeProcesses
+    from cable_transport_tools.supervise import Supervisor
+
+    procs = NodeProcesses({"PATH": "/usr/bin:/bin"}, tmp_path / "logs")
+    argv = [sys.executable, "-c", "import sys; print('joy_player: configuration error: rate_hz'); sys.exit(2)"]
+    with procs:
+        procs.start("joy_player", argv)
+        sup = Supervisor(procs, {"joy_player": argv}, tmp_path / "run.mcap", lambda p: argv, "restart",
+                         say=lambda _t: None)
+        out = _poll_until(sup, procs, lambda o: o is not None)
+    assert out == "stopped: joy_player exited with 2 (a configuration error: see its last lines)"
+    assert not sup.restarts
