@@ -171,7 +171,8 @@ def load_run(path: str | Path, measured: bool = False) -> RunLog:
                     or _UAV_TOPIC.match(t))
     # the controllers' own checks (cable_transport_ros.validate), with the run's tick rate
     # when the recording says it (ct_demo's run record): the report uses what they accepted
-    rate = float(read_metadata(path).get("run", {}).get("control_rate_hz") or 0.0)
+    metadata = read_metadata(path)
+    rate = float(metadata.get("run", {}).get("control_rate_hz") or 0.0)
     # file order: everything below is keyed or sorted by tick or stamp afterwards
     for topic, log_ns, _pub_ns, msg in read_records(path, decode, log_time_order=False):
         if topic in ("/sim/state_true", "/sim/state"):
@@ -216,7 +217,6 @@ def load_run(path: str | Path, measured: bool = False) -> RunLog:
 
     m_cables = len(ten[0][2].tension) if ten else 0
     ten_ok = [r for r in ten if len(r[2].tension) == m_cables]
-    metadata = read_metadata(path)
     publishers = metadata.get("end", {}).get("publishers") or {}
     return RunLog(
         path=path,

@@ -27,22 +27,11 @@ def domain() -> int:
     """A fresh domain id per run (1..100), distinct from the session's and locked the way
     tests/conftest.py locks a session's, so that two suites running at once (make faults next
     to make test) never put two graphs on one domain."""
-    import fcntl
-    import tempfile
+    from cable_transport_tools.multihost import claim_domain_id
 
     if _DOMAIN_LOCK[0] is not None:
         _DOMAIN_LOCK[0].close()
-        _DOMAIN_LOCK[0] = None
-    for _ in range(100):
-        _DOMAIN[0] = 1 + (_DOMAIN[0] + 41) % 100
-        f = open(os.path.join(tempfile.gettempdir(), f"cable_transport_ros_domain_{_DOMAIN[0]}.lock"), "w")
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        _DOMAIN_LOCK[0] = f
-        return _DOMAIN[0]
+    _DOMAIN[0], _DOMAIN_LOCK[0] = claim_domain_id(_DOMAIN[0] + 41)
     return _DOMAIN[0]
 
 
