@@ -4,7 +4,7 @@ Run as a process next to a graph (``run_scenario(..., extra_processes=[("inject"
 
     python tests/faults/_inject.py --topics /sim/state,/tensions --mode tick --seed 1
 
-``--mode tick``: on every /sim/state tick k, one malformed message per topic, carrying tick k
+``--mode tick``: on every tick k (from /sim/applied_commands), one malformed message per topic, carrying tick k
 (so that a node whose bookkeeping trusts a message before validating it is tricked into taking
 it for tick k's). ``--mode flood``: the same at ``--flood-hz`` from a wall timer (10x the
 control rate by default), ticks taken from the newest state seen. Each message cycles through
@@ -25,7 +25,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from cable_transport_msgs.msg import (AnchorReference, InternalMotion, PayloadReference,
-                                      SystemState, TaskSpaceCommand, TensionVector, UavCommand)
+                                      SystemState, TaskSpaceCommand, TensionVector, UavCommand,
+                                      UavCommandArray)
 from geometry_msgs.msg import Twist
 from sensor_msgs.msg import Joy
 
@@ -348,7 +349,7 @@ def makers() -> dict[str, tuple[type, Callable[[str, int, float], Any], QoSProfi
 
 class Injector(Node):
     def __init__(self, topics: list[str], mode: str, flood_hz: float, seed: int,
-                 kinds: list[str] | None = None) -> None:
+                 kinds: list[str] | None = None, rate_hz: float = 100.0) -> None:
         super().__init__(f'fault_injector_{seed}')
         table = makers()
         unknown = [t for t in topics if t not in table]
@@ -364,18 +365,19 @@ class Injector(Node):
         self.sent = {t: 0 for t in topics}
         self.by_class: dict[str, int] = {}
         self.tick, self.t, self.n = 0, 0.0, seed
-        self.create_subscription(SystemState, '/sim/state', self._on_state, QOS)
+        # the tick from /sim/applied_commands (tick k-1 goes out with state k), not /sim/state:
+        # sim_node's start waits for 2 /sim/state subscribers and would count this one
+        self.rate_hz = rate_hz
+        self.create_subscription(UavCommandArray, '/sim/applied_commands', self._on_applied, QOS)
         if mode == 'flood':
             self.create_timer(1.0 / flood_hz, self._inject)
         self.mode = mode
 
-    def _on_state(self, msg: SystemState) -> None:
-        if INJECTED in list(msg.cable_residual):
-            return  # our own injections (or another injector's) on /sim/state
-        stamp = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-        if stamp < self.t:
+    def _on_applied(self, msg: UavCommandArray) -> None:
+        tick = int(msg.tick) + 1
+        if tick <= self.tick:
             return
-        self.tick, self.t = int(msg.tick), stamp
+        self.tick, self.t = tick, tick / self.rate_hz
         if self.mode == 'tick':
             self._inject()
 
@@ -394,12 +396,13 @@ def main() -> int:
     ap.add_argument('--mode', choices=('tick', 'flood'), default='tick')
     ap.add_argument('--flood-hz', type=float, default=1000.0)
     ap.add_argument('--seed', type=int, default=0)
+    ap.add_argument('--rate-hz', type=float, default=100.0, help="the simulator's tick rate [Hz]")
     ap.add_argument('--kinds', default='', help="comma-separated classes (default: all); 'valid' "
                     'publishes well-formed messages: a second publisher, not garbage')
     a = ap.parse_args()
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = Injector([t for t in a.topics.split(',') if t], a.mode, a.flood_hz, a.seed,
-                    [k for k in a.kinds.split(',') if k] or None)
+                    [k for k in a.kinds.split(',') if k] or None, a.rate_hz)
     stop = []
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
