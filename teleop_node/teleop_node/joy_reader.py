@@ -27,6 +27,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Joy
 
 from teleop_node.qos import QOS_JOY
+from teleop_node.stamping import stamp_now
 
 # evdev codes in joy_linux/xpad order
 EVDEV_AXES = ("ABS_X", "ABS_Y", "ABS_Z", "ABS_RX", "ABS_RY", "ABS_RZ", "ABS_HAT0X", "ABS_HAT0Y")
@@ -173,11 +174,21 @@ class JoyReader(Node):
         self.src = open_source(backend, self.get_parameter("device").value)
         self.period = 1.0 / self.get_parameter("rate_hz").value
         self.pub = self.create_publisher(Joy, "/joy", QOS_JOY)
+        self.waiting_for_clock = False
         self.get_logger().info(f"reading {self.src.name}")
 
-    def publish(self) -> None:
+    def publish(self) -> bool:
+        """Publish the device's values; False (nothing sent) while the sim clock has not
+        started (see teleop_node.stamping)."""
+        stamp = stamp_now(self)
+        if stamp is None:
+            if not self.waiting_for_clock:
+                self.get_logger().info("waiting for the sim clock (/clock) before publishing /joy")
+            self.waiting_for_clock = True
+            return False
+        self.waiting_for_clock = False
         msg = Joy()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = stamp
         msg.header.frame_id = "joy"
         msg.axes = [float(a) for a in self.src.axes]
         msg.buttons = [int(b) for b in self.src.buttons]
@@ -186,6 +197,7 @@ class JoyReader(Node):
         except Exception:  # a signal shut the context down between the loop check and here
             if rclpy.ok(context=self.context):
                 raise
+        return True
 
 
 def _wait(src, timeout: float) -> None:

@@ -37,6 +37,7 @@ from sensor_msgs.msg import Joy
 
 from teleop_node.joy_script import AXIS_NAMES, BUTTON_NAMES, TRIGGER_REST
 from teleop_node.qos import QOS_JOY
+from teleop_node.stamping import stamp_now
 
 N_AXES, N_BUTTONS = 8, 11
 # key -> (axis, sign, rotation_mode)
@@ -121,7 +122,7 @@ def joy_values(s: KeyState, now: float) -> Tuple[KeyState, List[float], List[int
     return s, axes, buttons
 
 
-def screen(s: KeyState, axes: List[float], buttons: List[int]) -> str:
+def screen(s: KeyState, axes: List[float], buttons: List[int], waiting_for_clock: bool = False) -> str:
     lines = [
         "cable_transport teleop_keyboard  (publishing sensor_msgs/Joy on /joy)",
         "  w/s +x/-x   a/d +y/-y   r/f +z/-z   q/e +yaw/-yaw   i/k pitch   j/l roll",
@@ -133,6 +134,8 @@ def screen(s: KeyState, axes: List[float], buttons: List[int]) -> str:
         "  axes: " + " ".join(f"{a:+.2f}" for a in axes),
         "  buttons: " + "".join(str(b) for b in buttons),
     ]
+    if waiting_for_clock:
+        lines.append("  waiting for the sim clock (/clock): nothing published yet")
     return "\x1b[H\x1b[2J" + "\r\n".join(lines) + "\r\n"
 
 
@@ -155,10 +158,18 @@ class KeyboardNode(Node):
         self.p = {n: float(self.get_parameter(n).value)
                   for n in ("rate_hz", "level", "step", "hold_s", "tap_s")}
         self.pub = self.create_publisher(Joy, "/joy", QOS_JOY)
+        self.waiting_for_clock = False
 
-    def publish(self, axes: List[float], buttons: List[int]) -> None:
+    def publish(self, axes: List[float], buttons: List[int], *, always: bool = False) -> bool:
+        """Publish one Joy; False (nothing sent) while the sim clock has not started, unless
+        ``always`` (the safe last message)."""
+        stamp = stamp_now(self)
+        if stamp is None and not always:
+            self.waiting_for_clock = True
+            return False
+        self.waiting_for_clock = False
         msg = Joy()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = stamp if stamp is not None else self.get_clock().now().to_msg()
         msg.axes = axes
         msg.buttons = buttons
         try:
@@ -166,6 +177,7 @@ class KeyboardNode(Node):
         except Exception:  # a signal shut the context down between the loop check and here
             if rclpy.ok(context=self.context):
                 raise
+        return True
 
 
 def _read_keys(fd: int, timeout: float) -> str:
@@ -205,7 +217,7 @@ def run(node: KeyboardNode, executor: SingleThreadedExecutor, fd: int, out) -> N
                 node.publish(axes, buttons)
             next_pub = max(next_pub + period, now)
             if now >= next_draw:
-                out.write(screen(s, axes, buttons))
+                out.write(screen(s, axes, buttons, node.waiting_for_clock))
                 out.flush()
                 next_draw = now + 0.1
         if not _spin_once(executor, node):
@@ -214,7 +226,7 @@ def run(node: KeyboardNode, executor: SingleThreadedExecutor, fd: int, out) -> N
     # after SIGINT/SIGTERM rclpy has shut it down and teleop_node's watchdog stops the payload)
     if rclpy.ok(context=node.context):
         _, axes, buttons = joy_values(KeyState(), time.monotonic())
-        node.publish(axes, buttons)
+        node.publish(axes, buttons, always=True)
         # the process exits next: make sure the subscribers have it (reliable QoS) first;
         # without this the safe message was lost now and then (flaky test, CI)
         node.pub.wait_for_all_acked(Duration(seconds=1.0))

@@ -100,6 +100,9 @@ def test_keyboard_pilot_flies_records_and_summarises(tmp_path: Path) -> None:
         run = read_metadata(runs[0])['run']
         assert run['mode'] == 'realtime' and run['pilot'] == 'keyboard'
         joy = [m for _, _, m in read_messages(runs[0], '/joy')]
+        # nothing published before the pilot's clock ran (a Joy stamped 0 looks a run old)
+        unstamped = [m for m in joy if m.header.stamp.sec == 0 and m.header.stamp.nanosec == 0]
+        assert not unstamped, f'{len(unstamped)} of {len(joy)} Joy messages stamped 0'
         pushed = [m for m in joy if m.buttons[4] == 1 and m.axes[1] > 0.5]
         assert pushed, f'{len(joy)} Joy messages, none with the dead-man held and +x'
         stamp = pushed[0].header.stamp.sec + 1e-9 * pushed[0].header.stamp.nanosec

@@ -109,6 +109,61 @@ def test_keyboard_in_pty_publishes_joy_and_restores_terminal():
         os.close(slave)
 
 
+def test_keyboard_with_sim_time_waits_for_the_clock():
+    """use_sim_time: no Joy (it would be stamped 0) until /clock runs, and the screen says why;
+    then every Joy carries the sim time."""
+    from rosgraph_msgs.msg import Clock
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    master, slave = os.openpty()
+    out = bytearray()
+    proc = subprocess.Popen([_exe('teleop_keyboard'), '--ros-args', '-p', 'use_sim_time:=true'],
+                            stdin=slave, stdout=slave, stderr=slave, env=ros_env(),
+                            start_new_session=True, close_fds=True)
+    try:
+        with private_context() as ctx:
+            node = Node('kbd_test_clock', context=ctx)
+            got: list[Joy] = []
+            node.create_subscription(Joy, '/joy', got.append, QOS_JOY)
+            clock = node.create_publisher(Clock, '/clock', QoSProfile(
+                depth=1, reliability=ReliabilityPolicy.RELIABLE))
+            ex = SingleThreadedExecutor(context=ctx)
+            ex.add_node(node)
+            try:
+                def waiting():
+                    _drain(master, out)
+                    return b'waiting for the sim clock' in out and node.count_publishers('/joy') == 1
+                assert spin_until(ex, waiting, 30.0), out.decode(errors='replace')
+                os.write(master, b' ')
+                spin_until(ex, lambda: _drain(master, out) or False, 1.0)  # 1 s: ~50 Joy if it sent
+                assert got == []
+                sim = [5.0]
+
+                def ticking():
+                    _drain(master, out)
+                    sim[0] += 0.01
+                    msg = Clock()
+                    msg.clock.sec, msg.clock.nanosec = int(sim[0]), int((sim[0] % 1.0) * 1e9)
+                    clock.publish(msg)
+                    return len(got) >= 5
+                assert spin_until(ex, ticking, 30.0, step=0.01), out.decode(errors='replace')
+                stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got]
+                assert all(5.0 <= t <= sim[0] for t in stamps), stamps
+                assert got[0].buttons[4] == 1  # the key pressed while waiting is not lost
+                os.write(master, b'\x03')
+                assert spin_until(ex, lambda: _drain(master, out) or proc.poll() is not None, 15.0)
+            finally:
+                ex.remove_node(node)
+                node.destroy_node()
+                ex.shutdown()
+        assert proc.returncode == 0, out.decode(errors='replace')
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+        os.close(master)
+        os.close(slave)
+
+
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT])
 def test_keyboard_signal_exits_zero_and_restores_terminal(sig):
     master, slave = os.openpty()
