@@ -30,6 +30,7 @@ ground_lockstep.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -40,6 +41,7 @@ import yaml
 
 from cable_transport.errors import ConfigError
 
+from .node_params import check_params, executable_params
 from .procs import executable, ros_args
 
 CONTROLLER_EXES = ("task_space_controller", "tension_distributor", "anchor_reference")
@@ -157,6 +159,8 @@ def load_scenario(name_or_path: str, cfg: Path | None = None) -> Scenario:
     unknown_exe = sorted(set(params) - set(EXECUTABLES))
     if unknown_exe:
         raise ConfigError(f"scenario.params.{unknown_exe[0]}", f"not an executable of the graph (known: {list(EXECUTABLES)})")
+    for exe, ps in params.items():  # as the node would refuse them, before anything starts
+        check_params(exe, ps, f"scenario.params.{exe}")
     _check_faults(params.get("sim_node") or {}, duration)
     script = d.get("joy_script")
     if script is not None and not (isinstance(script, str) and (cfg / script).is_file()):
@@ -165,9 +169,8 @@ def load_scenario(name_or_path: str, cfg: Path | None = None) -> Scenario:
     if team_file and not (isinstance(team_file, str) and _team_file_exists(cfg, team_file)):
         raise ConfigError("scenario.team_config", f"no such file {team_file!r} (a path, or in {cfg} or the core's config)")
     plan = d.get("plan")
-    if plan is not None and (not isinstance(plan, dict) or "problem" not in plan
-                             or set(plan) - {"problem", "grid", "phiddot_max"}):
-        raise ConfigError("scenario.plan", "must be a mapping with problem (and optional grid, phiddot_max)")
+    if plan is not None:
+        plan_problem(plan)
     if plan is not None and script:
         raise ConfigError("scenario.joy_script", "a planned scenario has no pilot")
     return Scenario(
@@ -183,6 +186,51 @@ def load_scenario(name_or_path: str, cfg: Path | None = None) -> Scenario:
         team_config=str(d.get("team_config", "") or ""),
         source=path,
     )
+
+
+PLAN_KEYS = ("problem", "grid", "phiddot_max")
+
+
+def plan_problem(plan: Any) -> Any:
+    """The PlanProblem a scenario's ``plan`` entry asks for (ct_plan's problem with the
+    entry's grid and phiddot_max), checked as ct_demo will plan it; ConfigError
+    ``scenario.plan.<key>`` otherwise."""
+    from dataclasses import replace
+
+    from cable_transport.planning.problem import load_problem
+
+    if not isinstance(plan, dict):
+        raise ConfigError("scenario.plan", f"must be a mapping with problem (and optional grid, phiddot_max), got {plan!r}")
+    unknown = sorted(set(plan) - set(PLAN_KEYS))
+    if unknown:
+        raise ConfigError(f"scenario.plan.{unknown[0]}", f"unknown field (allowed: {sorted(PLAN_KEYS)})")
+    if "problem" not in plan:
+        raise ConfigError("scenario.plan.problem", "missing (ct_plan's case1, case2 or a problem YAML)")
+    problem = plan["problem"]
+    if not isinstance(problem, str) or not problem:
+        raise ConfigError("scenario.plan.problem", f"must be case1, case2 or the path of a problem YAML, got {problem!r}")
+    try:
+        prob = load_problem(problem)
+    except ConfigError as exc:
+        raise ConfigError("scenario.plan.problem", f"{problem}: {exc}") from None
+    if "grid" in plan:
+        grid = plan["grid"]
+        if not (isinstance(grid, list) and len(grid) == 2
+                and all(isinstance(n, int) and not isinstance(n, bool) for n in grid)):
+            raise ConfigError("scenario.plan.grid", f"needs two integers [n_phi, n_phidot], got {grid!r}")
+        try:
+            prob = prob.with_grid(*grid)
+        except ConfigError as exc:
+            raise ConfigError("scenario.plan.grid", exc.message) from None
+    if plan.get("phiddot_max") is not None:
+        pdd = plan["phiddot_max"]
+        if isinstance(pdd, bool) or not isinstance(pdd, (int, float)) or not math.isfinite(pdd) or not pdd > 0:
+            raise ConfigError("scenario.plan.phiddot_max", f"must be a number > 0 [rad/s^2] (or null: no bound), got {pdd!r}")
+        try:
+            prob = replace(prob, phiddot_max=float(pdd))
+        except ConfigError as exc:
+            raise ConfigError("scenario.plan.phiddot_max", exc.message) from None
+    return prob
 
 
 def _check_faults(sim: Mapping[str, Any], duration_s: float) -> None:
@@ -250,7 +298,9 @@ def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | N
             het = {"allocation": "hetero", "hetero_weights": list(hetero.weights)}
         if hetero is not None and exe == "anchor_reference":
             het = {**het, "plan_file": str(hetero.plan_file)}
-        p = {**common, **rt, **het, **(extra or {}), **sc.params.get(exe, {})}
+        declared = executable_params(exe)  # a node refuses an override it does not declare
+        p = {**{k: v for k, v in common.items() if k in declared}, **rt, **het, **(extra or {}),
+             **sc.params.get(exe, {})}
         return [executable(exe), *ros_args(p, files, remaps=remaps)]
 
     out: list[tuple[str, list[str]]] = []

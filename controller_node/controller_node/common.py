@@ -484,9 +484,13 @@ def node_help(prog: str, doc: str, specs: Callable[[Team], list[ParamSpec]],
 def run_node(node_factory: Callable[[], Node | Sequence[Node]], args: Optional[list[str]] = None) -> int:
     """init, construct (one node or several), spin one LeanExecutor; Ctrl-C and
     SIGTERM (ExternalShutdownException) end it cleanly; finally destroy and try_shutdown.
-    Returns the process exit code (0, 1 if construction failed, 2 if the ROS arguments are
-    bad: a missing or unparsable ``--params-file``, named on stderr without a traceback)."""
-    from cable_transport_ros.config_errors import EXIT_CONFIG, init_or_report
+    Returns the process exit code: 0, or 2 (config_errors.EXIT_CONFIG, one line on stderr
+    naming it, no traceback) for a bad configuration: ROS arguments (a missing or unparsable
+    ``--params-file``), a parameter's value, type or range, the team file, or an override of a
+    parameter no node of the process declares (rclpy would ignore it: a typo such as
+    ``-p uv_id:=0``; rules in cable_transport_ros.param_overrides)."""
+    from cable_transport_ros.config_errors import (EXIT_CONFIG, init_or_report, report,
+                                                   undeclared_message, undeclared_overrides)
 
     if not init_or_report('controller_node', args):
         return EXIT_CONFIG
@@ -496,12 +500,16 @@ def run_node(node_factory: Callable[[], Node | Sequence[Node]], args: Optional[l
     try:
         try:
             made = node_factory()
+            nodes = list(made) if isinstance(made, (list, tuple)) else [made]
+            errors = undeclared_overrides(nodes)
+            if errors:
+                name, message = undeclared_message(errors)
+                raise ValueError(f'{name}: {message}')
         except (ValueError, OSError, ParameterException, NameValidationException) as exc:
-            # bad parameter (value, type, range) or team file: say so, exit non-zero; an
+            # bad parameter (value, type, range, name) or team file: say so, exit 2; an
             # error raised later, on the control path, keeps its traceback
-            print(f'error: {exc}', flush=True)
-            return 1
-        nodes = list(made) if isinstance(made, (list, tuple)) else [made]
+            report('controller_node', exc)
+            return EXIT_CONFIG
         for n in nodes:
             executor.add_node(n)
         executor.spin()

@@ -123,3 +123,15 @@ def container_specs(team: Team) -> list[ParamSpec]:
     """Every parameter of the nodes controller_container runs (the first of each name)."""
     return [*task_space_specs(team), *tension_specs(team), *anchor_reference_specs(team),
             *uav_controller_specs(team)]
+
+
+def parameter_names() -> set[str]:
+    """Every parameter a controller node declares (config_errors.project_parameter_names)."""
+    from cable_transport.model import default_team
+
+    from .common import TEAM_CONFIG_SPEC, diagnostics_spec
+    from .ground_controller_node import ground_controller_specs
+
+    team = default_team()
+    specs = [*container_specs(team), *ground_controller_specs(None), TEAM_CONFIG_SPEC, diagnostics_spec()]
+    return {s.name for s in specs} | {'queue_depth', 'use_sim_time'}

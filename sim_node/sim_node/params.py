@@ -13,6 +13,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from cable_transport_ros.cli import ParamDoc
+from cable_transport_ros.config_errors import undeclared_message, undeclared_overrides
 
 from cable_transport.errors import ConfigError
 from cable_transport.model import Team, default_team, load_team
@@ -95,6 +96,11 @@ STARTUP_SUBSCRIBERS = ParamDoc(
     'anchor-reference node, so every node gets tick 0)', True)
 
 
+def parameter_names() -> set[str]:
+    """Every parameter sim_node declares (config_errors.project_parameter_names)."""
+    return {p[0] for p in PARAMS} | {STARTUP_SUBSCRIBERS.name, 'use_sim_time'}
+
+
 def help_docs() -> list[ParamDoc]:
     """Every parameter as ``--help`` shows it (from PARAMS: no ROS needed)."""
     return [ParamDoc(name, default, desc, ro, f'in [{rng[0]:g}, {rng[1]:g}]' if rng else '')
@@ -165,6 +171,9 @@ def declare_parameters(node: Node) -> SimNodeConfig:
     node.declare_parameter(STARTUP_SUBSCRIBERS.name, Parameter.Type.STRING_ARRAY,
                            ParameterDescriptor(name=STARTUP_SUBSCRIBERS.name, read_only=True,
                                                description=STARTUP_SUBSCRIBERS.description))
+    errors = undeclared_overrides([node])  # rclpy would ignore them: a typo (issue 14)
+    if errors:
+        raise ConfigError(*undeclared_message(errors))
     get = lambda n: node.get_parameter(n).value  # noqa: E731
     for name, default, _, rng, _ in PARAMS:
         if isinstance(default, list) and rng is not None:

@@ -13,6 +13,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 
 from cable_transport_ros.cli import USE_SIM_TIME, ParamDoc
+from cable_transport_ros.config_errors import undeclared_message, undeclared_overrides
 
 from cable_transport.errors import ConfigError
 from cable_transport.geometry import rpy_to_rot
@@ -112,6 +113,28 @@ def _mapping_params() -> List[Tuple[str, Any, str, Optional[Tuple[float, float]]
     return out
 
 
+# The other nodes of this package, whose parameters are declared in their modules: name,
+# default, (min, max) or None, allowed strings. tests/node/test_param_registry.py checks this
+# table against the nodes' declarations.
+SMALL_NODE_PARAMS: dict = {
+    "joy_player": [("script", "", None, ()), ("rate_hz", 50.0, (1.0, 1000.0), ()),
+                   ("on_end", "exit", None, ("exit", "zero", "hold_last")), ("frame_id", "joy", None, ())],
+    "teleop_keyboard": [("rate_hz", 50.0, (1.0, 500.0), ()), ("level", 0.8, (0.0, 1.0), ()),
+                        ("step", 0.25, (0.01, 1.0), ()), ("hold_s", 0.6, (0.05, 5.0), ()),
+                        ("tap_s", 0.15, (0.02, 2.0), ())],
+    "joy_reader": [("device", "", None, ()), ("backend", "auto", None, ("auto", "evdev", "pygame")),
+                   ("rate_hz", 50.0, (1.0, 1000.0), ())],
+}
+
+
+def parameter_names() -> set:
+    """Every parameter a node of this package declares (config_errors.project_parameter_names)."""
+    from teleop_node.plan_follower import PARAMS as FOLLOWER
+
+    names = {p[0] for p in _PARAMS + _mapping_params()} | {p.name for p in FOLLOWER}
+    return names | {p[0] for ps in SMALL_NODE_PARAMS.values() for p in ps} | {"use_sim_time"}
+
+
 def help_docs() -> List[ParamDoc]:
     """Every parameter of teleop_node as ``--help`` lists it (no ROS needed)."""
     return [ParamDoc(name, default, desc, True, f"in [{rng[0]:g}, {rng[1]:g}]" if rng else "")
@@ -132,6 +155,10 @@ def declare_and_load(node: Node) -> TeleopConfig:
     values = {}
     for name, default, desc, rng in _PARAMS + _mapping_params():
         node.declare_parameter(name, default, _descriptor(name, default, desc, rng))
+    errors = undeclared_overrides([node])  # rclpy would ignore them: a typo (issue 14)
+    if errors:
+        raise ConfigError(*undeclared_message(errors))
+    for name, default, desc, rng in _PARAMS + _mapping_params():
         values[name] = node.get_parameter(name).value
         _check_range(name, values[name], rng)
     if values["workspace_enabled"] and values["grid_dt_s"] < GRID_DT_MIN_WORKSPACE:

@@ -19,7 +19,8 @@ the console script would do, at ~30 ms a case); ``process`` starts the real exec
 output, no "Traceback"): a representative set by default (~20 starts), every node case under
 ``CT_FAULTS=full``.
 
-Also per node: one misspelled parameter name (rclpy drops an undeclared override silently).
+Also per node: one misspelled parameter name (rclpy drops an undeclared override silently; the
+nodes refuse it, cable_transport_ros.param_overrides).
 
 Known failures whose fix lies in a file another engineer is editing are xfail (reason names
 the file), strictly: a known failure that passes fails the test, so the list stays true.
@@ -761,12 +762,6 @@ def run_processes(cases: list[Case]) -> dict[str, Outcome]:
 # ---------------------------------------------------------------------------------------------
 # known failures whose fix is in a file another engineer is editing (strict: see record)
 # ---------------------------------------------------------------------------------------------
-SCENARIO_PY = "cable_transport_tools/scenario.py (in use by another engineer)"
-SIM_PARAMS = "sim_node/sim_node/params.py (in use by another engineer)"
-CTL_COMMON = "controller_node/controller_node/common.py run_node (in use by another engineer)"
-TELEOP_PARAMS = "teleop_node/teleop_node/params.py (in use by another engineer)"
-
-
 def _param(c: Case) -> tuple[str, str]:
     """(name, value text) of a node case's bad ``-p``."""
     name, _, value = c.spec[1][-1].partition(":=")
@@ -777,19 +772,10 @@ def _id(pattern: str) -> Callable[[Case], bool]:
     return lambda c: re.search(pattern, c.id) is not None
 
 
-# (family, predicate, reason); first match wins
-KNOWN: list[tuple[str, Callable[[Case], bool], str]] = [
-    ("scenario", lambda c: c.level == "api" and c.id.startswith("params."),
-     f"params are not checked against the nodes' parameter specs at load (ct_demo reports the node's refusal): {SCENARIO_PY}"),
-    ("scenario", _id(r"^(process: )?plan\.(zz_unknown|problem missing)"),
-     f"the plan error does not name the key: {SCENARIO_PY}"),
-    ("scenario", _id(r"^(process: )?plan\.(problem|grid|phiddot_max) "),
-     f"plan entries are checked only when ct_demo plans: {SCENARIO_PY}"),
-    ("*", lambda c: c.kind == "unknown" and c.level in ("main", "process") and "misspelled" in c.id,
-     "rclpy silently ignores an override of an undeclared parameter (the intended one keeps its default); "
-     "a check needs the node's own --params-file section (a /** file is shared by every controller): "
-     f"{SIM_PARAMS}, {CTL_COMMON}, {TELEOP_PARAMS}"),
-]
+# (family, predicate, reason); first match wins. Empty: issue 14's last known failures (a
+# scenario's node params and plan entries checked only when the nodes start or ct_demo plans,
+# misspelled parameters ignored by rclpy) are fixed; a new one goes here with the file to fix.
+KNOWN: list[tuple[str, Callable[[Case], bool], str]] = []
 
 
 def known_failure(c: Case) -> str | None:
