@@ -20,8 +20,10 @@ The applied alpha follows the commanded one at most ``alpha_rate_max`` [rad/s^2]
 its derivative fed into (29)'s second derivative), so a shrink/bloom button press moves the
 anchors with continuous velocity instead of a velocity step; it is 0 outside SHRINK_BLOOM.
 Mode/alpha: parameters ``internal_motion_mode``/``alpha`` and the latched /internal_motion
-topic; the latest change wins. Stale reference (older than ``reference_timeout_s`` or none):
-hold the reference pose where it went stale (else the first measured payload pose), zero twist.
+topic; the latest change wins. Stale reference (older than ``reference_timeout_s``):
+extrapolated to its stamp + timeout, then braked to rest and held; none yet (a start, or a
+restart mid-run): the first measured payload pose moving with its measured twist, then braked
+the same way (``initial_formation:=team``: the team's initial pose at rest).
 """
 from __future__ import annotations
 
@@ -67,14 +69,14 @@ class AnchorReferenceNode(Node):
         self.alpha = 0.0  # applied rate, ramps toward alpha_cmd [rad/s]
         self._alpha_rate = float(p['alpha_rate_max'])
         self._refs = ReferenceTracker(p['reference_timeout_s'])
-        self._pose0: Optional[PayloadReference] = None
+        self._pose0: Optional[tuple[float, PayloadReference]] = None  # (stamp, reference before the first)
         self.formation: Optional[FormationState] = None
         self._t_prev: Optional[float] = None
         if p['initial_formation'] == 'team':
             self.formation = FormationState(self.team.initial.n_W)
-            self._pose0 = PayloadReference(p_W=self.team.initial.p_W, R_WL=self.team.initial.R_WL,
-                                           v_W=np.zeros(3), omega_W=np.zeros(3), a_W=np.zeros(3),
-                                           omegadot_W=np.zeros(3))
+            self._pose0 = (0.0, PayloadReference(p_W=self.team.initial.p_W, R_WL=self.team.initial.R_WL,
+                                                 v_W=np.zeros(3), omega_W=np.zeros(3), a_W=np.zeros(3),
+                                                 omegadot_W=np.zeros(3)))
         self.health = NodeHealth(self, p['diagnostics_period_s'], status_fn=self._status)
         self.health.counters.extra['reference_stale_ticks'] = 0
         self.health.watch_publishers(TOPIC_STATE, TOPIC_TENSIONS, TOPIC_REFERENCE)
@@ -137,7 +139,9 @@ class AnchorReferenceNode(Node):
             return
         if self.formation is None:
             self.formation = FormationState(geo.n_W)
-            self._pose0 = self._pose0 or cv.reference_at_state(cv.payload_state_from_msg(msg))
+        if self._pose0 is None:  # a start or a restart: moving as measured (task_space_node)
+            self._pose0 = (cv.stamp_to_s(msg.header.stamp),
+                           cv.reference_moving_with_state(cv.payload_state_from_msg(msg)))
         outs = self._prepare(msg, geo)
         if outs is not None:
             self._add('state', msg.tick, outs)
@@ -191,7 +195,9 @@ class AnchorReferenceNode(Node):
         if self._t_prev is not None and t < self._t_prev:
             self.health.counters.dropped_stale_ticks += 1
             return None
-        ref, stale = self._refs.at(t, self._pose0)  # _pose0 is set with the formation
+        t0, first = self._pose0  # set with the first state
+        ref, stale = self._refs.at(t, cv.reference_before_first(first, t - t0, self._refs.watchdog.timeout_s)
+                                   if self._refs.ref is None else None)
         self.health.counters.extra['reference_stale_ticks'] += int(stale)
         dt = 0.0 if self._t_prev is None else min(t - self._t_prev, MAX_DT)
         self._t_prev = t

@@ -342,6 +342,31 @@ def reference_at_state(state: PayloadStateEstimate) -> PayloadReference:
                             v_W=z, omega_W=z.copy(), a_W=z.copy(), omegadot_W=z.copy())
 
 
+def reference_moving_with_state(state: PayloadStateEstimate) -> PayloadReference:
+    """Reference = the given pose moving with the given twist (zero acceleration)."""
+    z = np.zeros(3)
+    return PayloadReference(p_W=np.array(state.p_W, dtype=float), R_WL=np.array(state.R_WL, dtype=float),
+                            v_W=np.array(state.v_W, dtype=float), omega_W=np.array(state.omega_W, dtype=float),
+                            a_W=z, omegadot_W=z.copy())
+
+
+def reference_before_first(first: PayloadReference, dt: float, timeout_s: float) -> PayloadReference:
+    """The reference of a node that has a state but no payload reference yet, ``dt`` [s] after
+    its first state ``first`` (:func:`reference_moving_with_state`): treated like a reference
+    stamped at that state, i.e. extrapolated for ``timeout_s`` [s] (the reference timeout; 0:
+    none), then braked to rest (:func:`braking_reference`) and held.
+
+    At a start from rest this is the first pose held, as before. A node restarted mid-motion
+    (the fault suite's SIGKILL + restart of task space) got /sim/state 0.6 s of sim time before
+    its first reference (its subscription matched the teleop's publisher that much later):
+    holding the first pose at rest, it pulled the 0.3 m/s transport back toward that pose
+    (0.1 m/s, 130 mm behind the pilot's reference, then 50 mm of error for 1 s once it came);
+    moving with the measured twist meanwhile, the reference goes where the payload goes."""
+    dt = max(0.0, float(dt))
+    coast = min(dt, max(0.0, float(timeout_s)))
+    return braking_reference(extrapolate_reference(first, coast), dt - coast)
+
+
 # ---------------------------------------------------------------------------------------------
 # TaskSpaceCommand
 # ---------------------------------------------------------------------------------------------

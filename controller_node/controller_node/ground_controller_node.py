@@ -63,7 +63,7 @@ class GroundControllerNode(Node):
         self._refs = ReferenceTracker(p['reference_timeout_s'])
         self._state_wd = WallWatchdog(p['state_timeout_s'])
         self._sp: Optional[tuple[float, np.ndarray]] = None  # stamp, h_g,d of the newest setpoint
-        self._pose0: Optional[PayloadReference] = None
+        self._pose0: Optional[tuple[float, PayloadReference]] = None  # (stamp, first state)
         self.health = NodeHealth(self, p['diagnostics_period_s'], status_fn=self._status)
         self.health.counters.extra['yield_ticks'] = 0
         self.health.checks.append(lambda: self._state_wd.check() and self._count_timeout())
@@ -108,8 +108,9 @@ class GroundControllerNode(Node):
                                f'{TOPIC_STATE} ({len(msg.ground)} ground robots)')
             return
         self._state_wd.feed()
-        if self._pose0 is None:
-            self._pose0 = cv.reference_at_state(cv.payload_state_from_msg(msg))
+        if self._pose0 is None:  # before any reference: moving as measured (task_space_node)
+            self._pose0 = (cv.stamp_to_s(msg.header.stamp),
+                           cv.reference_moving_with_state(cv.payload_state_from_msg(msg)))
         t = cv.stamp_to_s(msg.header.stamp)
         if self._sp is None or t - self._sp[0] > self._timeout + 1e-9:
             self.health.counters.extra['yield_ticks'] += 1
@@ -122,7 +123,9 @@ class GroundControllerNode(Node):
 
     def _publish(self, state: SystemState, h_d: np.ndarray) -> None:
         t = cv.stamp_to_s(state.header.stamp)
-        ref, _ = self._refs.at(t, self._pose0)
+        t0, first = self._pose0
+        ref, _ = self._refs.at(t, cv.reference_before_first(first, t - t0, self._refs.watchdog.timeout_s)
+                               if self._refs.ref is None else None)
         est = cv.payload_state_from_msg(state)
         acc_c, wdot_c = commanded_acceleration(self.team, ref, est.p_W, est.R_WL, est.v_W, est.omega_W)
         acc = grasp_accelerations(self.team, est.R_WL, est.omega_W, acc_c, wdot_c)[self.j]

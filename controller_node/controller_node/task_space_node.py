@@ -4,10 +4,13 @@ Paper 1, eq. (23) (core: cable_transport.control.task_space.task_space_wrench). 
 reference is extrapolated (second order) to the state's stamp. The command also carries the
 measured payload orientation and cable directions, the geometry J_R of the tension
 distributor, so that node needs no /sim/state of its own. Stale behaviour:
-- reference older than ``reference_timeout_s`` (sim time, state stamp - reference stamp) or
-  none received yet: hold the reference pose where it went stale (extrapolated to its stamp
-  + timeout; before any reference: the first measured pose) with zero
-  twist and acceleration; counted in ``reference_stale_ticks``;
+- reference older than ``reference_timeout_s`` (sim time, state stamp - reference stamp):
+  the reference extrapolated to its stamp + timeout, then braked to rest (0.5 m/s^2,
+  0.5 rad/s^2) and held; counted in ``reference_stale_ticks``;
+- none received yet (a start, or a restart mid-run: /sim/state comes first): the first
+  measured pose moving with the measured twist, as if it were a reference stamped then
+  (conversions.reference_before_first), so a restarted controller does not pull a moving
+  payload back to where it restarted; counted in ``reference_stale_ticks``;
 - no state for ``state_timeout_s`` (wall clock): nothing can be computed; the diagnostics go
   WARN and ``timeouts`` counts the episode.
 Non-finite messages are rejected (counted, throttled log); nothing is published for them.
@@ -49,7 +52,7 @@ class TaskSpaceControllerNode(Node):
         self._refs = ReferenceTracker(p['reference_timeout_s'])
         self._rate = float(p['control_rate_hz'])
         self._state_wd = WallWatchdog(p['state_timeout_s'])
-        self._first_pose: Optional[PayloadReference] = None
+        self._first_pose: Optional[tuple[float, PayloadReference]] = None  # (stamp, first state)
         self.health = NodeHealth(self, p['diagnostics_period_s'], status_fn=self._status)
         self.health.counters.extra['reference_stale_ticks'] = 0
         self.health.checks.append(self._check_state_timeout)
@@ -97,8 +100,10 @@ class TaskSpaceControllerNode(Node):
         t = cv.stamp_to_s(msg.header.stamp)
         state = cv.payload_state_from_msg(msg)
         if self._first_pose is None:
-            self._first_pose = cv.reference_at_state(state)
-        ref, stale = self._refs.at(t, self._first_pose)
+            self._first_pose = (t, cv.reference_moving_with_state(state))
+        t0, first = self._first_pose
+        ref, stale = self._refs.at(t, cv.reference_before_first(first, t - t0, self._refs.watchdog.timeout_s)
+                                   if self._refs.ref is None else None)
         if stale:
             self.health.counters.extra['reference_stale_ticks'] += 1
             if self._refs.ref is not None:

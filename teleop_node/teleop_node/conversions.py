@@ -8,13 +8,14 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from cable_transport_msgs.msg import BodyState, InternalMotion, PayloadReference
+from cable_transport_msgs.msg import BodyState, InternalMotion, PayloadReference, SystemState
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose, Twist
 from sensor_msgs.msg import Joy
 
 from cable_transport.geometry import quat_to_rot, rot_to_quat
 from cable_transport_ros.cdr import fast_class
+from cable_transport_ros.validate import state_problem
 from cable_transport.teleop.filter import FilterState
 
 Array = np.ndarray
@@ -41,6 +42,28 @@ def pose_to_core(pose: Pose) -> Tuple[Array, Array]:
 def body_state_pose(body: BodyState) -> Tuple[Array, Array]:
     """Pose of a cable_transport_msgs/BodyState -> (p_W, R_WL)."""
     return pose_to_core(body.pose)
+
+
+def _body_values(b: BodyState) -> Tuple[float, ...]:
+    p, q, v, w = b.pose.position, b.pose.orientation, b.twist.linear, b.twist.angular
+    return (p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z)
+
+
+def initial_state_problem(msg: SystemState, control_rate_hz: float) -> Optional[str]:
+    """Why a /sim/state cannot give the initial reference pose (None if it can): the whole
+    message is checked as the controllers check it (cable_transport_ros.validate.state_problem,
+    with the team size it carries, at least one UAV), not only the payload pose. A malformed
+    state whose payload pose was fine (wrong sizes, an unknown source, a stamp that is not its
+    tick's, negative tensions, another frame) was taken: in the fault suite's /sim/state flood
+    the teleop started from an injected pose 0.4-0.55 m from the payload."""
+    values = [*_body_values(msg.payload), *msg.cable_tension]
+    for b in (*msg.uavs, *msg.ground):
+        values += _body_values(b)
+    if not all(math.isfinite(float(x)) for x in values):
+        return "nonfinite"
+    if len(msg.uavs) < 1:
+        return "size"
+    return state_problem(msg, len(msg.uavs), control_rate_hz)
 
 
 def core_to_pose(p_W: Array, R_WL: Array) -> Pose:

@@ -104,10 +104,17 @@ class TeleopNode(Node):
 
     def _on_state(self, msg: SystemState) -> None:
         try:
+            problem = conv.initial_state_problem(msg, self.cfg.control_rate_hz)
+            if problem == "tick_stamp":
+                problem += (f" (stamp is not the sim time of its tick at control_rate_hz "
+                            f"{self.cfg.control_rate_hz:g}: set sim_node's rate)")
+            if problem is not None:
+                raise ValueError(problem)
             self._init_pose = conv.body_state_pose(msg.payload)
         except ValueError as exc:
             self.rejected["state"] += 1
-            self.get_logger().warning(f"rejected SystemState: {exc}", throttle_duration_sec=THROTTLE_S)
+            self.get_logger().warning(f"rejected SystemState ({self.rejected['state']} so far): {exc}",
+                                      throttle_duration_sec=THROTTLE_S)
             return
         self.destroy_subscription(self._state_sub)  # only needed once (few deliveries per tick)
         self._state_sub = None
