@@ -172,8 +172,18 @@ def _threads(pid: int) -> list[int]:
 
 def raise_priority(pid: int, nice: int = -10) -> str:
     """Give a process a larger CPU share: niceness ``nice`` on every thread it has now (those
-    it starts later inherit it; needs root or CAP_SYS_NICE). Returns ``"nice:<n>"``, or ``""``
-    when that is not permitted (nothing changed).
+    it starts later inherit it; needs root or CAP_SYS_NICE) and, if the process leads a session
+    of its own (ct_demo starts every node so), on that session's autogroup. Returns
+    ``"nice:<n>"`` or ``"nice:<n>,autogroup:<n>"``, or ``""`` when not permitted (nothing
+    changed).
+
+    The autogroup: with ``kernel.sched_autogroup_enabled`` (Debian's default) the scheduler
+    first shares the CPU between sessions, equally, and a thread's niceness only weighs inside
+    its session. Every node of the graph is a session of its own, so sim_node at nice -10 got
+    no more CPU than any controller: in real-time runs its physics step (1 ms of CPU) took up
+    to 31 ms of wall time, preempted, and those ticks were missed (issue 15, ``bench/
+    trace_realtime.py``). A process sharing the caller's session is left at its threads'
+    niceness: raising that autogroup would raise the user's whole shell session.
 
     Not SCHED_FIFO, which was tried (measured in README "Performance"): with every process
     SCHED_FIFO a FastDDS thread (``dds.asyn``) spun and starved the machine; with only
@@ -187,7 +197,15 @@ def raise_priority(pid: int, nice: int = -10) -> str:
             os.setpriority(os.PRIO_PROCESS, tid, nice)
     except (PermissionError, ProcessLookupError, OSError):
         return ""
-    return f"nice:{nice}"
+    given = f"nice:{nice}"
+    try:
+        if os.getsid(pid) == pid:
+            with open(f"/proc/{pid}/autogroup", "w") as f:
+                f.write(str(nice))
+            given += f",autogroup:{nice}"
+    except (PermissionError, ProcessLookupError, OSError):
+        pass  # no autogroups in this kernel, or not permitted: the threads' niceness stands
+    return given
 
 
 def clean_shared_memory(env: Mapping[str, str] | None = None) -> None:

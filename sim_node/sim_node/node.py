@@ -30,6 +30,7 @@ from .physics import Physics
 from .publishing import TickPublishers
 from .qos import QOS_COMMAND
 from .startup import START_LATE, STARTUP_CHECK_S, WAIT, StartupCheck
+from .trace import Trace
 
 TIMER_SLACK_S = 1e-3     # [s, wall] a timeout timer firing this early still counts
 
@@ -73,6 +74,7 @@ class SimNode(Node):
         self.extra_publishers = 0  # diagnostics periods with more than one publisher on a command topic
         self._advance_on_release: float | None = None  # latency of a tick completed while held
         self.add_post_set_parameters_callback(self._on_params)
+        self.trace = Trace.from_env()  # CT_SIM_TRACE: timing of every tick (trace.py)
         self.get_logger().info(f'{m} UAVs, {G} ground robots, mode {c.mode}, '
                                f'{c.steps_per_tick} physics steps per tick')
         if c.thrust_loss_uav >= 0:
@@ -129,8 +131,13 @@ class SimNode(Node):
         now = time.monotonic()
         if self.c.mode == 'realtime':
             self.rt.fired(now)
+            tick = self.tick
+            if self.trace:
+                self.trace.start()
             self._advance(latency_s=self.rt_latency.take())
             self.rt.work_done(time.monotonic() - now)
+            if self.trace:
+                self.trace.fired(now, tick)
         elif self.held:
             return  # hold: the open tick waits, uncounted (released in _on_params)
         elif self.gate.expired(now + TIMER_SLACK_S):
@@ -189,6 +196,8 @@ class SimNode(Node):
                 self._complete(time.monotonic() - self._t_state_pub)
         else:
             self.rt_latency.arrived(msg.tick, msg.uav_id, time.monotonic())
+        if self.trace:
+            self.trace.command(time.monotonic(), msg.uav_id, msg.tick, self.tick)
 
     def _on_undecodable(self, why: str) -> None:
         self.rejected[conv.REJECT_MALFORMED] += 1
@@ -215,7 +224,10 @@ class SimNode(Node):
         rows = self.table.rows(self.state.t)
         applied = conv.applied_commands_msg(rows, self.last_cmd, self.table.stale(), self.tick,
                                             self.state.t, latency_s)
+        t_phys = time.monotonic()
         self.phys.advance(rows)
+        if self.trace:
+            self.trace.physics(time.monotonic() - t_phys)
         self.tick += 1
         self._publish_tick(applied)
 
@@ -236,6 +248,8 @@ class SimNode(Node):
             return
         self._t_state_pub = t_sent
         self.rt_latency.published(k, t_sent)
+        if self.trace:
+            self.trace.published(t_sent, k)
         self.gate.open(k, self._t_state_pub)
         if self.c.mode == 'lockstep':
             self.timer.reset()

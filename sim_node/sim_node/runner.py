@@ -81,6 +81,8 @@ def main(args: list[str] | None = None) -> int:
         rc = 2
     finally:
         handler.closing = True  # nothing interrupts the clean-up
+        if node is not None and node.trace:
+            node.trace.write()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()

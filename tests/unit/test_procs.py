@@ -48,6 +48,51 @@ def test_raise_priority_reaches_every_thread() -> None:
         p.wait(5)
 
 
+def _autogroup_nice(pid: int) -> int | None:
+    try:
+        text = open(f'/proc/{pid}/autogroup').read()  # "/autogroup-123 nice 0"
+    except OSError:
+        return None
+    return int(text.split()[-1])
+
+
+def test_raise_priority_reaches_the_autogroup_of_its_own_session() -> None:
+    """With sched_autogroup (Debian's default), every session is a scheduling group of its own
+    and a thread's niceness only weighs inside its group: sim_node (a session of its own, as
+    ct_demo starts every node) at nice -10 still got 1/N of the CPU against N sessions at nice
+    19 (measured: a -10 busy loop lost 4.2 s of 8 s to three nice-19 loops in other sessions,
+    none to the same loops in its own). So the session's autogroup gets the niceness too."""
+    p = subprocess.Popen([sys.executable, '-c', CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                         text=True, start_new_session=True)
+    mine = _autogroup_nice(os.getpid())
+    try:
+        before = _autogroup_nice(p.pid)
+        given = raise_priority(p.pid, nice=-4)
+        if before is None or os.geteuid() != 0:
+            assert 'autogroup' not in given
+            return
+        assert given == 'nice:-4,autogroup:-4'
+        assert _autogroup_nice(p.pid) == -4
+        assert _autogroup_nice(os.getpid()) == mine  # the caller's session untouched
+    finally:
+        p.kill()
+        p.wait(5)
+
+
+def test_raise_priority_leaves_a_shared_session_alone() -> None:
+    """A process in the caller's own session (not its leader): raising the autogroup would
+    raise every process of that session (the user's shell), so only the threads are raised."""
+    mine = _autogroup_nice(os.getpid())
+    p = subprocess.Popen([sys.executable, '-c', CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        given = raise_priority(p.pid, nice=-4)
+        assert 'autogroup' not in given
+        assert _autogroup_nice(os.getpid()) == mine
+    finally:
+        p.kill()
+        p.wait(5)
+
+
 def test_raise_priority_of_a_gone_process_is_nothing() -> None:
     p = subprocess.Popen([sys.executable, '-c', 'pass'])
     p.wait(10)
