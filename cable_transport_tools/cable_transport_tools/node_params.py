@@ -108,24 +108,19 @@ _PLURAL = {'a boolean': 'booleans', 'an integer': 'integers', 'a double': 'doubl
 
 
 def _type_ok(default: Any, v: Any) -> bool:
-    if isinstance(default, bool):
-        return isinstance(v, bool)
-    if isinstance(default, (int, float, str)):
-        return type(v) is type(default)
-    if isinstance(default, list):
+    if isinstance(default, (list, tuple)):
         if not isinstance(v, list):
             return False
-        if default:
-            return all(type(x) is type(default[0]) for x in v)
-        return all(isinstance(x, str) for x in v)  # the only empty-default arrays are string arrays
-    return False
+        want = _kind(default[0]) if default else 'a string'  # empty defaults: string arrays
+        return all(_kind(x) == want for x in v)
+    return _kind(v) == _kind(default) and not isinstance(v, list)
 
 
 def check_value(spec: Spec, v: Any) -> Optional[str]:
     """Why ``v`` is refused for ``spec`` (None: the node would accept it)."""
     if not _type_ok(spec.default, v):
         want = _kind(spec.default)
-        if isinstance(spec.default, list):
+        if isinstance(spec.default, (list, tuple)):
             want = 'an array of ' + _PLURAL[_kind(spec.default[0] if spec.default else '')]
         hint = ' (write it with a decimal point)' if isinstance(spec.default, float) and isinstance(v, int) \
             and not isinstance(v, bool) else ''
