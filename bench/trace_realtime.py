@@ -103,6 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     out.update(rate_hz=args.rate, composed=args.composed, load_avg=os.getloadavg()[0],
                floor_missed_tick_fraction=floor["missed_tick_fraction"], summary_rtf=s["rtf"],
                summary_max_pos_err_mm=1e3 * s["max_pos_err_m"],
+               summary_max_rot_err_deg=s.get("max_rot_err_deg"),
                sim_node_scheduling=s.get("scheduling", {}).get("sim_node", ""))
     print(json.dumps(out, indent=1))
     return 0

@@ -2,10 +2,13 @@
 commands by reason, stale UAVs on their safe default, cable slack events)."""
 from __future__ import annotations
 
+import time
 from typing import Any, Mapping, Sequence
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from . import conversions as conv
 
 STATUS_NAME = 'sim_node: simulator'
 HARDWARE_ID = 'cable_transport_sim'
@@ -72,3 +75,21 @@ def diagnostics_values(msg: DiagnosticArray) -> dict[str, str]:
         if status.name == STATUS_NAME:
             return {kv.key: kv.value for kv in status.values}
     return {}
+
+
+def publish_sim_diagnostics(node: Any, final: bool = False) -> None:
+    """Publish /sim/diagnostics of a SimNode (once per sim second and at the end)."""
+    values = sim_values(tick=node.tick, t=node.state.t, mode=node.c.mode,
+                        rtf=node.rtf.mark(time.monotonic(), node.state.t), gate=node.gate,
+                        rt=node.rt, table=node.table, rejected=node.rejected,
+                        slack_events=node.phys.slack_events, taut_events=node.phys.taut_events)
+    values['thrust_loss_uav'] = node.c.thrust_loss_uav  # the fault, for the run report
+    values['thrust_loss_window_s'] = ','.join(f'{x:g}' for x in node.c.thrust_loss_window_s)
+    values['stopped_by'] = node.stopped_by
+    # a second publisher on a command topic cannot be told apart (no DDS Security in the
+    # PyPI wheels: README "Security"); it is an ERROR and counted while it lasts
+    crowded = [f'{t} ({n})' for t in node.startup_check.command_topics if (n := node.count_publishers(t)) > 1]
+    node.extra_publishers += int(bool(crowded))
+    values['extra_publishers'] = node.extra_publishers
+    node.pubs.diag.publish(build_diagnostics(conv.stamp_from_seconds(node.state.t), values,
+                                             node.table.stale(), final, crowded))

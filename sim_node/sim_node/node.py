@@ -6,7 +6,8 @@ callback), or when a steady-clock timer finds lockstep_timeout_s passed (counted
 a steady-clock timer at the control rate advances with the latest commands. Logic lives in
 lockstep.py (gate, command hold), startup.py (when tick 0 goes out), publishing.py (what a
 tick publishes), conversions.py, markers.py, params.py (incl. the thrust-loss fault),
-diagnostics.py; the process (signals, clean stop) in runner.py.
+diagnostics.py, inputs.py (the command callbacks), trace.py (CT_SIM_TRACE); the process
+(signals, clean stop) in runner.py.
 """
 from __future__ import annotations
 
@@ -23,7 +24,8 @@ from rclpy.task import Future
 from cable_transport_msgs.msg import GroundCommand, UavCommand
 
 from . import conversions as conv
-from .diagnostics import RtfMeter, build_diagnostics, sim_values
+from .diagnostics import RtfMeter, publish_sim_diagnostics
+from .inputs import CommandInputs
 from .lockstep import CommandTable, LatencyTracker, LockstepGate, RealtimeStats
 from .params import declare_parameters
 from .physics import Physics
@@ -35,7 +37,7 @@ from .trace import Trace
 TIMER_SLACK_S = 1e-3     # [s, wall] a timeout timer firing this early still counts
 
 
-class SimNode(Node):
+class SimNode(CommandInputs, Node):
     def __init__(self, **node_kwargs) -> None:
         super().__init__('sim_node', **node_kwargs)
         c = self.c = declare_parameters(self)
@@ -182,38 +184,6 @@ class SimNode(Node):
             return
         self._advance(latency_s=latency_s)
 
-    def _on_command(self, topic_id: int, msg: UavCommand) -> None:
-        ok, reason = conv.command_is_valid(msg, self.team.m, topic_id, self.tick, self.c.control_period_s)
-        if not ok:
-            self.rejected[reason] += 1
-            self.get_logger().warn(f'rejected UavCommand (uav_id {msg.uav_id}, tick {msg.tick}): '
-                                   f'{reason}', throttle_duration_sec=1.0)
-            return
-        self.table.accept(msg.uav_id, conv.row_from_command(msg), self.state.t)
-        self.last_cmd[msg.uav_id] = msg
-        if self.c.mode == 'lockstep':
-            if self.gate.arrive(msg.uav_id, msg.tick):
-                self._complete(time.monotonic() - self._t_state_pub)
-        else:
-            self.rt_latency.arrived(msg.tick, msg.uav_id, time.monotonic())
-        if self.trace:
-            self.trace.command(time.monotonic(), msg.uav_id, msg.tick, self.tick)
-
-    def _on_undecodable(self, why: str) -> None:
-        self.rejected[conv.REJECT_MALFORMED] += 1
-        self.get_logger().warn(f'rejected undecodable UavCommand: {why}', throttle_duration_sec=1.0)
-
-    def _on_ground(self, msg: GroundCommand) -> None:
-        w, reason = conv.ground_wrench_from_command(msg, len(self.team.ground))
-        if w is None:
-            self.rejected[reason] += 1
-            self.get_logger().warn(f'rejected GroundCommand: {reason}', throttle_duration_sec=1.0)
-            return
-        self.ground_wrench[msg.robot_id] = w
-        if self.c.mode == 'lockstep' and self.c.ground_lockstep \
-                and self.gate.arrive(self.team.m + msg.robot_id, msg.tick):
-            self._complete(time.monotonic() - self._t_state_pub)
-
     def _advance(self, latency_s: float = -1.0) -> None:
         """Apply the commands of the open tick for one control period; ``latency_s`` [s, wall]:
         state -> last command of the tick (-1 after a timeout); in real-time mode, of the newest
@@ -255,17 +225,4 @@ class SimNode(Node):
             self.timer.reset()
 
     def publish_diagnostics(self, final: bool = False) -> None:
-        values = sim_values(tick=self.tick, t=self.state.t, mode=self.c.mode,
-                            rtf=self.rtf.mark(time.monotonic(), self.state.t), gate=self.gate,
-                            rt=self.rt, table=self.table, rejected=self.rejected,
-                            slack_events=self.phys.slack_events, taut_events=self.phys.taut_events)
-        values['thrust_loss_uav'] = self.c.thrust_loss_uav  # the fault, for the run report
-        values['thrust_loss_window_s'] = ','.join(f'{x:g}' for x in self.c.thrust_loss_window_s)
-        values['stopped_by'] = self.stopped_by
-        # a second publisher on a command topic cannot be told apart (no DDS Security in the
-        # PyPI wheels: README "Security"); it is an ERROR and counted while it lasts
-        crowded = [f'{t} ({n})' for t in self.startup_check.command_topics if (n := self.count_publishers(t)) > 1]
-        self.extra_publishers += int(bool(crowded))
-        values['extra_publishers'] = self.extra_publishers
-        self.pubs.diag.publish(build_diagnostics(conv.stamp_from_seconds(self.state.t), values,
-                                                 self.table.stale(), final, crowded))
+        publish_sim_diagnostics(self, final)
