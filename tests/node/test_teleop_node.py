@@ -190,8 +190,18 @@ def test_initial_pose_from_sim_state(graph):
     _, ex, make, pilot = graph
     node = make(initial_pose_from_state=True)
     assert not spin_until(ex, lambda: len(pilot.refs) > 0, 0.5)  # waits for a state
-    st = SystemState()
-    st.payload.pose = conv.core_to_pose(np.array([0.5, -0.5, 1.5]), rpy_to_rot(np.array([0.1, 0.2, 0.3])))
+    # a state that passes the controllers' checks (teleop takes no pose from a malformed one)
+    from dataclasses import replace
+
+    from cable_transport import sim
+    from cable_transport.model import default_team
+    from sim_node.conversions import system_state_bytes
+
+    team = default_team()
+    s0 = replace(sim.initial_state(team), p_W=np.array([0.5, -0.5, 1.5]),
+                 R_WL=rpy_to_rot(np.array([0.1, 0.2, 0.3])))
+    st = system_state_bytes(team, s0, np.zeros(team.m), [True] * team.m, np.zeros(team.m), 0,
+                            SystemState.MEASURED)  # serialized, as sim_node publishes it
 
     def got():
         pilot.state.publish(st)
