@@ -63,6 +63,7 @@ from numpy.typing import NDArray
 
 from cable_transport.errors import ConfigError
 from cable_transport.geometry import orthonormalize, so3_exp
+from cable_transport.teleop.tilt import stop_tilt_bound, tilt
 
 Array = NDArray[np.float64]
 
@@ -466,14 +467,11 @@ def _plan_segment(params: FilterParams, k: int, p: Array, R: Array, v: Array, a:
     R1 = _renormalize(_rotation_at(R, v[3:], a[3:], j[3:], h))
     tilt_limited = False
     if params.tilt_max is not None and (vc[3] or vc[4] or v1[3] or v1[4] or a1[3] or a1[4]):
-        # world roll/pitch rotations change the tilt by at most their angle: the tilt after the
-        # stop from (v1, a1) is within tilt(R1) + the stop's roll/pitch rotation
-        t1 = tilt(R1)
-        bound = math.hypot(*(_stop_distance_bound(v1[i], a1[i], A[i], J[i], h) for i in (3, 4)))
-        # cheap bound first; near the limit the stop itself, rotated step by step (yaw does
-        # not change the tilt); a motion whose stop stays below the current tilt (back toward
-        # level from beyond the limit) is always allowed
-        if t1 + bound > params.tilt_max and _stop_tilt(R1, v1, a1, A, J, h) > max(params.tilt_max, tilt(R)):
+        # the largest tilt along the stop from (R1, v1, a1), bounded in closed form (tilt.py:
+        # O(1); simulating the stop here made teleop_node fall behind sim time, issue 14); a
+        # motion whose stop stays below the current tilt (back toward level from beyond the
+        # limit) is always allowed
+        if stop_tilt_bound(R1, v1, a1, A, J, h) > max(params.tilt_max, tilt(R)):
             tilt_limited = True
             for i in (3, 4):
                 _, v1[i], a1[i], j[i] = _axis_step(0.0, v[i], a[i], 0.0, A[i], J[i], h)
@@ -482,9 +480,12 @@ def _plan_segment(params: FilterParams, k: int, p: Array, R: Array, v: Array, a:
     return g, at_limit, tilt_limited
 
 
-def _stop_tilt(R: Array, v: Array, a: Array, A: Sequence[float], J: Sequence[float], h: float) -> float:
+def stop_tilt_simulated(R: Array, v: Array, a: Array, A: Sequence[float], J: Sequence[float],
+                        h: float) -> float:
     """Largest tilt [rad] along the jerk-limited stop (command 0) of the roll and pitch rates
-    (v, a)[3:5] from the orientation R, on the filter's grid."""
+    (v, a)[3:5] from the orientation R, simulated on the filter's grid (yaw left out): the
+    reference that :func:`tilt.stop_tilt_bound` (what the governor uses) is tested against;
+    O(stop length) rotations per call, too slow for every grid point (issue 14)."""
     w, dw = [float(v[3]), float(v[4])], [float(a[3]), float(a[4])]
     worst = tilt(R)
     for _ in range(100000):
@@ -496,11 +497,6 @@ def _stop_tilt(R: Array, v: Array, a: Array, A: Sequence[float], J: Sequence[flo
         w, dw = [nxt[0][1], nxt[1][1]], [nxt[0][2], nxt[1][2]]
         worst = max(worst, tilt(R))
     return worst
-
-
-def tilt(R_WL: Array) -> float:
-    """Angle [rad] between the body z axis R e3 and the world's e3."""
-    return math.acos(min(1.0, max(-1.0, float(R_WL[2, 2]))))
 
 
 def _renormalize(R: Array) -> Array:
