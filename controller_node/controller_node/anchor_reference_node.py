@@ -42,11 +42,12 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
+from cable_transport_ros.qos import control_subscription_qos
 from cable_transport_ros.validate import reference_problem, state_problem, tensions_problem
 
 from . import conversions as cv
 from .params import ANCHOR_FIXED_SPECS, CONTROL_RATE_SPEC, anchor_reference_specs, anchor_settable_specs
-from .common import (subscription_qos, QOS_CONTROL, QOS_LATCHED, TOPIC_ANCHOR_ARRAY,
+from .common import (QOS_CONTROL, QOS_LATCHED, TOPIC_ANCHOR_ARRAY,
                      TOPIC_INTERNAL_MOTION, TOPIC_PLANNED_FORMATION, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TENSIONS,
                      NodeHealth, ReferenceTracker, TickJoin, declare_params,
                      diagnostics_spec, load_team_param, node_help, on_set_validator, run_node,
@@ -86,7 +87,7 @@ class AnchorReferenceNode(Node):
                       for i in range(self.team.m)]
         self._pub_array = (fast_publisher(self, AnchorReferenceArray, TOPIC_ANCHOR_ARRAY, QOS_CONTROL)
                            if p['publish_array'] else None)
-        sub_qos = subscription_qos(self)
+        sub_qos = control_subscription_qos(self)
         fast_subscription(self, TensionVector, TOPIC_TENSIONS, self._on_tensions, sub_qos,
                           self.health.reject_undecodable)
         fast_subscription(self, PayloadReferenceMsg, TOPIC_REFERENCE, self._on_reference, sub_qos,

@@ -26,10 +26,11 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
+from cable_transport_ros.qos import control_subscription_qos
 from cable_transport_ros.validate import reference_problem
 
 from . import conversions as cv
-from .common import (subscription_qos, QOS_CONTROL, TOPIC_REFERENCE, TOPIC_STATE, NodeHealth, ParamSpec,
+from .common import (QOS_CONTROL, TOPIC_REFERENCE, TOPIC_STATE, NodeHealth, ParamSpec,
                      ReferenceTracker, TickJoin, WallWatchdog, declare_params, diagnostics_spec,
                      load_team_param, node_help, run_node, topic_ground_command, topic_ground_setpoint)
 from .hetero import ground_command, ground_input, wrench_of
@@ -69,7 +70,7 @@ class GroundControllerNode(Node):
         self.health.checks.append(lambda: self._state_wd.check() and self._count_timeout())
         self._join = TickJoin(('state', 'setpoint'), self._on_tick)
         self._pub = fast_publisher(self, GroundCommand, topic_ground_command(self.j), QOS_CONTROL)
-        q = subscription_qos(self)
+        q = control_subscription_qos(self)
         fast_subscription(self, GroundCommand, topic_ground_setpoint(self.j), self._on_setpoint, q,
                           self.health.reject_undecodable)
         fast_subscription(self, SystemState, TOPIC_STATE, self._on_state, q, self.health.reject_undecodable)

@@ -29,12 +29,13 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
+from cable_transport_ros.qos import control_subscription_qos
 from cable_transport_ros.cdr import fast_class
 from cable_transport_ros.validate import reference_problem, state_problem
 
 from . import conversions as cv
 from .params import task_space_specs
-from .common import (subscription_qos, QOS_CONTROL, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TASK_SPACE,
+from .common import (QOS_CONTROL, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TASK_SPACE,
                      NodeHealth, ParamSpec, ReferenceTracker, WallWatchdog, declare_params,
                      diagnostics_spec, load_team_param, node_help, on_set_validator, run_node)
 
@@ -61,7 +62,7 @@ class TaskSpaceControllerNode(Node):
         self._pub = fast_publisher(self, TaskSpaceCommand, TOPIC_TASK_SPACE, QOS_CONTROL)
         self._pub_w = (fast_publisher(self, WrenchStamped, '~/wrench', QOS_CONTROL)
                        if p['publish_wrench_stamped'] else None)
-        sub_qos = subscription_qos(self)
+        sub_qos = control_subscription_qos(self)
         fast_subscription(self, PayloadReferenceMsg, TOPIC_REFERENCE, self._on_reference, sub_qos,
                           self.health.reject_undecodable)
         fast_subscription(self, SystemState, TOPIC_STATE, self._on_state, sub_qos,

@@ -30,12 +30,13 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
+from cable_transport_ros.qos import control_subscription_qos
 from cable_transport_ros.validate import task_space_problem
 
 from . import conversions as cv
 from .hetero import HeteroAllocator, ground_command
 from .params import SOLVERS, tension_specs
-from .common import (subscription_qos, QOS_CONTROL, TOPIC_TASK_SPACE, TOPIC_TENSIONS, NodeHealth,
+from .common import (QOS_CONTROL, TOPIC_TASK_SPACE, TOPIC_TENSIONS, NodeHealth,
                      ParamSpec, WallWatchdog, declare_params, diagnostics_spec, load_team_param,
                      node_help, on_set_validator, run_node, topic_ground_setpoint)
 
@@ -68,7 +69,7 @@ class TensionDistributorNode(Node):
         self._pub = fast_publisher(self, TensionVector, TOPIC_TENSIONS, QOS_CONTROL)
         self._ground_pubs = ([fast_publisher(self, GroundCommand, topic_ground_setpoint(j), QOS_CONTROL)
                               for j in range(len(self.team.ground))] if self._hetero else [])
-        sub_qos = subscription_qos(self)
+        sub_qos = control_subscription_qos(self)
         fast_subscription(self, TaskSpaceCommand, TOPIC_TASK_SPACE, self._on_wrench, sub_qos,
                           self.health.reject_undecodable)
         self._m = m

@@ -37,12 +37,13 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
+from cable_transport_ros.qos import control_subscription_qos
 from cable_transport_ros.validate import anchor_problem, state_problem
 
 from . import conversions as cv
 from .params import (CONTROL_RATE_SPEC, UAV_STATE_SOURCE_SPEC, uav_controller_specs, uav_id_spec,
                      uav_settable_specs)
-from .common import (subscription_qos, QOS_CONTROL, TOPIC_STATE, NodeHealth, ParamSpec, TickJoin,
+from .common import (QOS_CONTROL, TOPIC_STATE, NodeHealth, ParamSpec, TickJoin,
                      WallWatchdog, declare_params, diagnostics_spec, load_team_param,
                      node_help, on_set_validator, run_node, topic_anchor_reference, topic_uav_command)
 
@@ -76,7 +77,7 @@ class UavControllerNode(Node):
         self._join = TickJoin(('state', 'setpoint'), self._on_tick)
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
         self._pub = fast_publisher(self, UavCommand, topic_uav_command(self.uav_id), QOS_CONTROL)
-        sub_qos = subscription_qos(self)
+        sub_qos = control_subscription_qos(self)
         fast_subscription(self, AnchorReference, topic_anchor_reference(self.uav_id), self._on_setpoint,
                           sub_qos, self.health.reject_undecodable)
         if not self._from_setpoint:

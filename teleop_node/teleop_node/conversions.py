@@ -52,10 +52,10 @@ def _body_values(b: BodyState) -> Tuple[float, ...]:
 def initial_state_problem(msg: SystemState, control_rate_hz: float) -> Optional[str]:
     """Why a /sim/state cannot give the initial reference pose (None if it can): the whole
     message is checked as the controllers check it (cable_transport_ros.validate.state_problem,
-    with the team size it carries, at least one UAV), not only the payload pose. A malformed
-    state whose payload pose was fine (wrong sizes, an unknown source, a stamp that is not its
-    tick's, negative tensions, another frame) was taken: in the fault suite's /sim/state flood
-    the teleop started from an injected pose 0.4-0.55 m from the payload."""
+    with the team size it carries, at least one UAV), not only the payload pose: a malformed
+    state whose payload pose is fine (wrong sizes, an unknown source, a stamp that is not its
+    tick's, negative tensions, another frame: the fault injector's /sim/state variants) was
+    taken as the initial reference."""
     values = [*_body_values(msg.payload), *msg.cable_tension]
     for b in (*msg.uavs, *msg.ground):
         values += _body_values(b)

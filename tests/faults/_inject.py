@@ -7,7 +7,8 @@ Run as a process next to a graph (``run_scenario(..., extra_processes=[("inject"
 ``--mode tick``: on every tick k (from /sim/applied_commands), one malformed message per topic, carrying tick k
 (so that a node whose bookkeeping trusts a message before validating it is tricked into taking
 it for tick k's). ``--mode flood``: the same at ``--flood-hz`` from a wall timer (10x the
-control rate by default), ticks taken from the newest state seen. Each message cycles through
+control rate by default), ticks taken from the newest state seen, from the first one on (before
+it, stamp 0 / tick 0 would make some variants well-formed messages of tick 0). Each message cycles through
 the classes of :data:`CLASSES` that apply to its type. At exit (SIGINT) a JSON line
 ``{"sent": {topic: n}}`` goes to stdout (the test reads it from the log).
 """
@@ -382,6 +383,12 @@ class Injector(Node):
             self._inject()
 
     def _inject(self) -> None:
+        if self.tick == 0:
+            # no tick seen yet (the flood's timer runs from the start): at t = 0 a 'stamp_past'
+            # message (stamp 0, tick 0) is a well-formed message of tick 0, not garbage; in the
+            # /sim/state flood the controllers took one as their first state before sim_node's
+            # tick 0 (the formation from its UAV positions: 4 cables slack from tick 4, 550 mm)
+            return
         self.n += 1
         for j, (topic, pub, make, variants) in enumerate(self.targets):
             kind = variants[(self.n + j) % len(variants)]
