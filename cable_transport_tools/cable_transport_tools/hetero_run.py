@@ -23,11 +23,11 @@ from cable_transport.hetero.closed_loop import team_at_plan_start
 from cable_transport.hetero.execute import PlanFollower, executed_phi
 from cable_transport.model import load_team
 from cable_transport.planning.planner import plan
-from cable_transport.planning.problem import CONFIG_DIR, load_problem
+from cable_transport.planning.problem import CONFIG_DIR
 
 from .mcap_io import read_messages
 from .plan import plan_json, summary as plan_summary
-from .scenario import HeteroFiles, Scenario, config_dir
+from .scenario import HeteroFiles, Scenario, config_dir, plan_problem
 
 DEFAULT_TEAM = CONFIG_DIR / "hetero_sec4_sim.yaml"
 
@@ -44,14 +44,7 @@ def _team_path(sc: Scenario) -> Path:
 
 def prepare(sc: Scenario, out_dir: Path, quiet: bool = False) -> HeteroFiles:
     """Plan ``sc.plan`` and write ``<name>.plan.json`` and ``team_at_plan_start.yaml`` to out_dir."""
-    from dataclasses import replace
-
-    spec = dict(sc.plan or {})
-    prob = load_problem(str(spec["problem"]))
-    if "grid" in spec:
-        prob = prob.with_grid(*spec["grid"])
-    if "phiddot_max" in spec:
-        prob = replace(prob, phiddot_max=None if spec["phiddot_max"] is None else float(spec["phiddot_max"]))
+    prob = plan_problem(sc.plan)  # the scenario's plan entry, as load_scenario checked it
     r = plan(prob)
     if not r.ok:
         raise ConfigError("scenario.plan", f"{prob.name}: the plan is infeasible, nothing to fly")

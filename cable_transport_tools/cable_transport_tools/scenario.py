@@ -222,7 +222,9 @@ def plan_problem(plan: Any) -> Any:
             prob = prob.with_grid(*grid)
         except ConfigError as exc:
             raise ConfigError("scenario.plan.grid", exc.message) from None
-    if plan.get("phiddot_max") is not None:
+    if "phiddot_max" in plan and plan["phiddot_max"] is None:  # null: no bound (the problem's dropped)
+        prob = replace(prob, phiddot_max=None)
+    elif "phiddot_max" in plan:
         pdd = plan["phiddot_max"]
         if isinstance(pdd, bool) or not isinstance(pdd, (int, float)) or not math.isfinite(pdd) or not pdd > 0:
             raise ConfigError("scenario.plan.phiddot_max", f"must be a number > 0 [rad/s^2] (or null: no bound), got {pdd!r}")

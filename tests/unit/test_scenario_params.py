@@ -84,7 +84,13 @@ def test_a_problem_file_error_is_named_under_plan_problem(tmp_path: Path) -> Non
     assert e.value.field == "scenario.plan.problem" and str(bad) in e.value.message
 
 
-def test_null_phiddot_max_means_no_bound(tmp_path: Path) -> None:
+def test_plan_problem_is_what_ct_demo_plans(tmp_path: Path) -> None:
+    """The grid and phiddot_max of the entry replace the problem's; null drops the bound."""
+    from cable_transport_tools.scenario import plan_problem
+
+    prob = plan_problem({"problem": "case1", "grid": [153, 41], "phiddot_max": 4.0})
+    assert (prob.n_phi, prob.n_phidot, prob.phiddot_max) == (153, 41, 4.0)
+    assert plan_problem({"problem": "case1", "phiddot_max": None}).phiddot_max is None
     assert _load(tmp_path, {**PLAN, "plan": {"problem": "case1", "phiddot_max": None}}).plan["phiddot_max"] is None
 
 
