@@ -17,7 +17,9 @@ teleop_node:
     workspace_enabled: false       # keep the reference inside the box below
     # tilt limit of the reference: the default team is wrench-feasible (tensions in [0.5, 10] N)
     # up to about 13 deg with the cables rigid with the payload; beyond it cables go slack and
-    # the fault suite's over-tilt pilot (60 deg asked) lost 3-6 cables for good. 0 = no limit.
+    # the fault suite's over-tilt pilot (60 deg asked) lost 3-6 cables for good. A pilot at
+    # full stick (v_max 0.35 rad/s) is held within 0.1 mrad of it (braked in closed form,
+    # cable_transport/teleop/tilt.py; make faults: < 1 mm, no slack). 0 = no limit.
     tilt_max_rad: 0.21             # [rad] = 12 deg
     workspace_min: [-5.0, -5.0, 0.2]
     workspace_max: [5.0, 5.0, 5.0]
