@@ -72,3 +72,11 @@ def test_a_typo_in_the_own_section_of_a_params_file_is_refused(tmp_path: Path) -
     p = subprocess.run([str(BIN / "sim_node"), "--ros-args", "--params-file", str(f)], env=ros_env(),
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and "lockstep_timout_s" in p.stderr and f"{f} [/sim_node]" in p.stderr, p.stderr
+
+
+def test_a_controller_with_a_bad_value_exits_2_not_restarted_by_ct_demo() -> None:
+    """run_node: a bad parameter value is a configuration error (exit 2: ct_demo's supervisor
+    does not restart it), as in sim_node and teleop_node; it was exit 1 (restarted 3 times)."""
+    p = subprocess.run([str(BIN / "task_space_controller"), "--ros-args", "-p", "K1:=[1.0,1.0]"], env=ros_env(),
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "K1" in p.stderr and "configuration error" in p.stderr, (p.stdout, p.stderr)

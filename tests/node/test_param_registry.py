@@ -116,10 +116,12 @@ def test_registries_are_what_the_nodes_declare() -> None:
     ctx = Context()
     rclpy.init(context=ctx, args=['x'], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     declared_by_controllers: dict[str, Parameter.Type] = {}
+    declared_by_any: set[str] = set()
     try:
         for exe, make in _nodes(ctx).items():
             node = make()
             params = node.get_parameters_by_prefix('')
+            declared_by_any |= set(params) - RCLPY_OWN
             reg = executable_params(exe)
             assert set(reg) == set(params) - RCLPY_OWN, exe
             assert set(params) - RCLPY_OWN <= project, (exe, set(params) - project)
@@ -141,6 +143,7 @@ def test_registries_are_what_the_nodes_declare() -> None:
         ctx.try_shutdown()
     container = executable_params('controller_container')
     assert set(container) == set(declared_by_controllers)
+    assert project == declared_by_any  # no stale name would let a /** typo through
 
 
 def test_sim_and_teleop_nodes_refuse_an_undeclared_override() -> None:
