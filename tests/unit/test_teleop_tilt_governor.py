@@ -241,11 +241,12 @@ def test_stop_tilt_bound_is_tight_for_a_pitch_toward_the_limit():
             exact = tf.stop_tilt_simulated(R, v, a, Av, Jv, 0.01)
             gap = stop_tilt_bound(R, v, a, Av, Jv, 0.01) - exact
             D = exact - t0
-            assert 0.0 <= gap < 0.01 * (w + dw * dw / 4.0) + 0.5 * D * D * math.sin(exact) + 1e-3, (t0, w, dw, gap)
+            margin = 0.01 * (w + dw * dw / 4.0)  # h |v|_peak
+            assert 0.0 <= gap < margin + 0.5 * D * D * math.sin(exact) + 1e-3, (t0, w, dw, gap)
     fp = tf.FilterParams(tilt_max=TILT_MAX)
     st = tf.initial_state(0.0, np.zeros(3), np.eye(3))
     for k in range(1, 151):
-        st = tf.step(fp, st, tf.VelocityCommand([0, 0, 0, 0, FULL_STICK, 0], tf.Frame.WORLD, True, k * PERIOD),
-                     PERIOD)
+        cmd = tf.VelocityCommand([0, 0, 0, 0, FULL_STICK, 0], tf.Frame.WORLD, True, k * PERIOD)
+        st = tf.step(fp, st, cmd, PERIOD)
         assert tf.tilt(st.R_WL) <= TILT_MAX + 1e-12
     assert st.status.at_tilt_limit and tf.tilt(st.R_WL) > TILT_MAX - 1e-4
