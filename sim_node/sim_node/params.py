@@ -171,7 +171,9 @@ def declare_parameters(node: Node) -> SimNodeConfig:
     node.declare_parameter(STARTUP_SUBSCRIBERS.name, Parameter.Type.STRING_ARRAY,
                            ParameterDescriptor(name=STARTUP_SUBSCRIBERS.name, read_only=True,
                                                description=STARTUP_SUBSCRIBERS.description))
-    errors = undeclared_overrides([node])  # rclpy would ignore them: a typo (issue 14)
+    # every parameter of sim_node is declared above: an override of any other would be ignored
+    # by rclpy, a typo (issue 14); a parameter declared later elsewhere would be refused here
+    errors = undeclared_overrides([node])
     if errors:
         raise ConfigError(*undeclared_message(errors))
     get = lambda n: node.get_parameter(n).value  # noqa: E731

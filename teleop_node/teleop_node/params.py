@@ -155,7 +155,9 @@ def declare_and_load(node: Node) -> TeleopConfig:
     values = {}
     for name, default, desc, rng in _PARAMS + _mapping_params():
         node.declare_parameter(name, default, _descriptor(name, default, desc, rng))
-    errors = undeclared_overrides([node])  # rclpy would ignore them: a typo (issue 14)
+    # every parameter of teleop_node is declared above: an override of any other would be
+    # ignored by rclpy, a typo (issue 14); a parameter declared later elsewhere would be refused
+    errors = undeclared_overrides([node])
     if errors:
         raise ConfigError(*undeclared_message(errors))
     for name, default, desc, rng in _PARAMS + _mapping_params():
