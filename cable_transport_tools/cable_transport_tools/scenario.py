@@ -262,12 +262,15 @@ def _files(cfg: Path, *names: str) -> list[Path]:
     return [cfg / n for n in names if (cfg / n).is_file()]
 
 
-# Real-time runs: every control-path subscription keeps only the newest sample, and the UAV
-# outer loop (27) runs at 6 rad/s instead of 12: on this machine the loop then sees ~3 ticks
-# of delay (measured), which the 12 rad/s loop does not tolerate (it diverged) and the
-# 6 rad/s one does (17 mm / 0.23 deg in 12 s of scenario B with 13 % missed ticks).
+# Real-time runs: every control-path subscription keeps only the newest sample, and the
+# controllers scale their outer-loop gains for commands up to REALTIME_LATENCY_BUDGET_S late
+# (cable_transport.control.rate_gains; lockstep keeps the team's gains). Before, a fixed 6 rad/s
+# UAV loop stood for that at every rate. 30 ms: the state -> command latency's p99 on this
+# machine under load (bench/trace_realtime.py: 12-33 ms at 50 Hz, 17-23 ms at 100 Hz with two
+# other test suites running), i.e. three ticks at 100 Hz and two at 50 Hz.
 REALTIME_PARAMS: dict[str, Any] = {"queue_depth": 1}
-REALTIME_UAV_GAINS: dict[str, Any] = {"k1": [12.0, 12.0, 12.0], "k2": [36.0, 36.0, 36.0]}
+REALTIME_LATENCY_BUDGET_S = 0.03
+REALTIME_GAIN_EXES = ("uav_controller", "task_space_controller", "controller_container")
 
 
 def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | None = None,
@@ -293,8 +296,8 @@ def node_commands(sc: Scenario, *, composed: bool = False, duration_s: float | N
         rt: dict[str, Any] = {}
         if realtime and exe in (*CONTROLLER_EXES, "uav_controller", "controller_container", "sim_node"):
             rt = dict(REALTIME_PARAMS)
-            if exe in ("uav_controller", "controller_container"):
-                rt.update(REALTIME_UAV_GAINS)
+            if exe in REALTIME_GAIN_EXES:
+                rt["latency_budget_s"] = REALTIME_LATENCY_BUDGET_S
         het = HETERO_PARAMS.get(exe, {}) if hetero is not None else {}
         if hetero is not None and exe == "tension_distributor":
             het = {"allocation": "hetero", "hetero_weights": list(hetero.weights)}

@@ -8,6 +8,7 @@ from cable_transport.kinematics import InternalMotionMode
 from cable_transport.model import Team
 
 from .common import TOPIC_ANCHOR_ARRAY, ParamSpec
+from .gains import LATENCY_BUDGET_SPEC
 
 SOLVERS = ('fast', 'clarabel', 'pinv')
 
@@ -36,6 +37,7 @@ def task_space_specs(team: Team) -> list[ParamSpec]:
         ParamSpec('publish_wrench_stamped', False,
                   'also publish ~/wrench (WrenchStamped) for RViz (one more message per tick)'),
         CONTROL_RATE_SPEC,
+        LATENCY_BUDGET_SPEC,
     ]
 
 
@@ -116,7 +118,8 @@ UAV_STATE_SOURCE_SPEC = ParamSpec('state_source', 'setpoint', 'where the UAV sta
 
 def uav_controller_specs(team: Team) -> list[ParamSpec]:
     """The node's own parameters (defaults from ``team``); also its ``--help``."""
-    return [uav_id_spec(team), *uav_settable_specs(team), UAV_STATE_SOURCE_SPEC, CONTROL_RATE_SPEC]
+    return [uav_id_spec(team), *uav_settable_specs(team), UAV_STATE_SOURCE_SPEC, CONTROL_RATE_SPEC,
+            LATENCY_BUDGET_SPEC]
 
 
 def container_specs(team: Team) -> list[ParamSpec]:

@@ -34,6 +34,7 @@ from cable_transport_ros.cdr import fast_class
 from cable_transport_ros.validate import reference_problem, state_problem
 
 from . import conversions as cv
+from .gains import effective_gains
 from .params import task_space_specs
 from .common import (QOS_CONTROL, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TASK_SPACE,
                      NodeHealth, ParamSpec, ReferenceTracker, WallWatchdog, declare_params,
@@ -49,9 +50,9 @@ class TaskSpaceControllerNode(Node):
         g = self.team.gains
         self._specs = task_space_specs(self.team)
         p = declare_params(self, self._specs + [diagnostics_spec()])
-        self._gains = replace(g, K1=np.array(p['K1']), K2=np.array(p['K2']))
+        self._rate, self._budget = float(p['control_rate_hz']), float(p['latency_budget_s'])
+        self._set_gains(replace(g, K1=np.array(p['K1']), K2=np.array(p['K2'])))
         self._refs = ReferenceTracker(p['reference_timeout_s'])
-        self._rate = float(p['control_rate_hz'])
         self._state_wd = WallWatchdog(p['state_timeout_s'])
         self._first_pose: Optional[tuple[float, PayloadReference]] = None  # (stamp, first state)
         self.health = NodeHealth(self, p['diagnostics_period_s'], status_fn=self._status)
@@ -71,12 +72,17 @@ class TaskSpaceControllerNode(Node):
     # -- parameters -----------------------------------------------------------------------------
     def _apply(self, changed: dict[str, Any]) -> None:
         if 'K1' in changed or 'K2' in changed:
-            self._gains = replace(self._gains, K1=np.array(changed.get('K1', self._gains.K1)),
-                                  K2=np.array(changed.get('K2', self._gains.K2)))
+            self._set_gains(replace(self._given, K1=np.array(changed.get('K1', self._given.K1)),
+                                    K2=np.array(changed.get('K2', self._given.K2))))
         if 'reference_timeout_s' in changed:
             self._refs.watchdog.timeout_s = changed['reference_timeout_s']
         if 'state_timeout_s' in changed:
             self._state_wd.timeout_s = changed['state_timeout_s']
+
+    def _set_gains(self, given: Any) -> None:
+        """The given gains (parameters) and the ones in use: scaled for the rate (gains.py)."""
+        self._given = given
+        self._gains = effective_gains(self, given, self._rate, self._budget, 'task_space')
 
     # -- inputs ---------------------------------------------------------------------------------
     def _on_reference(self, msg: PayloadReferenceMsg) -> None:

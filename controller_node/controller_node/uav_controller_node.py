@@ -41,6 +41,7 @@ from cable_transport_ros.qos import control_subscription_qos
 from cable_transport_ros.validate import anchor_problem, state_problem
 
 from . import conversions as cv
+from .gains import LATENCY_BUDGET_SPEC, effective_gains
 from .params import (CONTROL_RATE_SPEC, UAV_STATE_SOURCE_SPEC, uav_controller_specs, uav_id_spec,
                      uav_settable_specs)
 from .common import (QOS_CONTROL, TOPIC_STATE, NodeHealth, ParamSpec, TickJoin,
@@ -58,12 +59,13 @@ class UavControllerNode(Node):
         self.uav = self.team.uavs[self.uav_id]
         g = self.team.gains
         self._specs = uav_settable_specs(self.team)
-        p = declare_params(self, self._specs + [diagnostics_spec(), UAV_STATE_SOURCE_SPEC, CONTROL_RATE_SPEC])
+        p = declare_params(self, self._specs + [diagnostics_spec(), UAV_STATE_SOURCE_SPEC, CONTROL_RATE_SPEC,
+                                                LATENCY_BUDGET_SPEC])
         self._rate = float(p['control_rate_hz'])
+        self._budget = float(p['latency_budget_s'])
         self._from_setpoint = p['state_source'] == 'setpoint'
         self._mode = p['vehicle_mode']
-        self._gains = replace(g, **{k: np.array(p[k]) for k in ('k1', 'k2', 'kp_att', 'kd_att')})
-        self._k12 = (self._gains.k1.tolist(), self._gains.k2.tolist())  # the float path's copy
+        self._set_gains(replace(g, **{k: np.array(p[k]) for k in ('k1', 'k2', 'kp_att', 'kd_att')}))
         self._timeout = float(p['setpoint_timeout_s'])
         self._state_wd = WallWatchdog(p['state_timeout_s'])
         self._sp_stamp: Optional[float] = None
@@ -90,8 +92,13 @@ class UavControllerNode(Node):
         self._state_wd.timeout_s = changed.get('state_timeout_s', self._state_wd.timeout_s)
         gains = {k: np.array(v) for k, v in changed.items() if k in ('k1', 'k2', 'kp_att', 'kd_att')}
         if gains:
-            self._gains = replace(self._gains, **gains)
-            self._k12 = (self._gains.k1.tolist(), self._gains.k2.tolist())
+            self._set_gains(replace(self._given, **gains))
+
+    def _set_gains(self, given: Any) -> None:
+        """The given gains (parameters) and the ones in use: scaled for the rate (gains.py)."""
+        self._given = given
+        self._gains = effective_gains(self, given, self._rate, self._budget, 'uav')
+        self._k12 = (self._gains.k1.tolist(), self._gains.k2.tolist())  # the float path's copy
 
     def _count_timeout(self) -> None:
         self.health.counters.timeouts += 1

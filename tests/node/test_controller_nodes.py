@@ -451,3 +451,37 @@ def test_reference_with_a_zero_quaternion_is_rejected_and_the_last_good_one_kept
     ps.publish(hover_state(1, 0.01))
     assert h.until(lambda: len(out) >= 1)
     assert np.allclose(cv.wrench_from_msg(out[0].wrench), HOVER_WRENCH, atol=1e-6)
+
+
+def test_outer_loop_gains_follow_the_rate_and_latency_budget(h: Harness):
+    """Issue 15: with a latency budget the UAV and task-space gains are scaled where the
+    sampled, delayed loop would damp less than 0.7 (control.rate_gains); a runtime change of the
+    gains is scaled alike; no budget (lockstep) or no known rate leaves them as given."""
+    from cable_transport.control.rate_gains import gains_for_rate
+    from cable_transport.model import default_team
+
+    g = default_team().gains
+    want = gains_for_rate(g, 50.0, 0.03)
+    uav = UavControllerNode(context=h.ctx, parameter_overrides=FAST + [
+        Parameter('uav_id', value=2), Parameter('control_rate_hz', value=50.0),
+        Parameter('latency_budget_s', value=0.03)])
+    ts = TaskSpaceControllerNode(context=h.ctx, parameter_overrides=FAST + [
+        Parameter('control_rate_hz', value=50.0), Parameter('latency_budget_s', value=0.03)])
+    plain = UavControllerNode(context=h.ctx, namespace='uav1', parameter_overrides=FAST + [
+        Parameter('uav_id', value=1), Parameter('control_rate_hz', value=50.0)])
+    try:
+        np.testing.assert_allclose(uav._gains.k1, want.k1)
+        np.testing.assert_allclose(uav._gains.k2, want.k2)
+        assert uav._k12[0] == pytest.approx(list(want.k1))
+        np.testing.assert_allclose(ts._gains.K1, want.K1)
+        assert np.all(ts._gains.K1 < g.K1)
+        np.testing.assert_allclose(plain._gains.k1, g.k1)  # lockstep: as given
+        # a new k1/k2 at run time is scaled the same way
+        assert uav.set_parameters([Parameter('k1', value=[20.0] * 3), Parameter('k2', value=[100.0] * 3)])[0].successful
+        from dataclasses import replace as _replace
+        again = gains_for_rate(_replace(g, k1=np.full(3, 20.0), k2=np.full(3, 100.0)), 50.0, 0.03)
+        np.testing.assert_allclose(uav._gains.k1, again.k1)
+        assert list(uav.get_parameter('k1').value) == [20.0] * 3  # the parameter keeps what was given
+    finally:
+        for n in (uav, ts, plain):
+            n.destroy_node()

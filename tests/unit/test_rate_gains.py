@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from cable_transport import sim
-from cable_transport.control.rate_gains import ZETA_MIN, gains_for_rate, rate_scale, sampled_damping
+from cable_transport.control.rate_gains import ZETA_MIN, delay_ticks, gains_for_rate, rate_scale, sampled_damping
 from cable_transport.control.task_space import PayloadReference, PayloadStateEstimate
 from cable_transport.control.tick import controller_tick, initial_controller_state
 from cable_transport.control.uav import UavState
@@ -23,8 +23,8 @@ from cable_transport.model import default_team
 def test_sampled_damping_tends_to_the_continuous_one() -> None:
     for kp, kd in ((144.0, 24.0), (36.0, 6.0), (100.0, 4.0)):
         zeta_c = kd / (2.0 * np.sqrt(kp))
-        assert sampled_damping(kp, kd, 1e-4, 0) == pytest.approx(zeta_c, abs=2e-3)
-        assert sampled_damping(kp, kd, 1e-4, 1) == pytest.approx(zeta_c, abs=5e-3)
+        for d in (0, 1, 3):
+            assert sampled_damping(kp, kd, 1e-4, d) == pytest.approx(zeta_c, abs=5e-3)
 
 
 def test_delay_and_slow_sampling_cost_damping_then_stability() -> None:
@@ -48,20 +48,35 @@ def test_rate_scale_is_the_largest_that_keeps_the_damping() -> None:
     assert sampled_damping(s_u * s_u * 100.0, s_u * 4.0, 0.01) >= 0.2 - 1e-5
 
 
+def test_delay_ticks_rounds_the_budget_up() -> None:
+    assert delay_ticks(0.0, 100.0) == 0 and delay_ticks(0.01, 100.0) == 1
+    assert delay_ticks(0.011, 100.0) == 2 and delay_ticks(0.03, 50.0) == 2
+    for bad in ((-0.1, 100.0), (0.01, 0.0), (float("nan"), 50.0)):
+        with pytest.raises(ValueError, match="latency_budget_s"):
+            delay_ticks(*bad)
+
+
 def test_gains_for_rate_keeps_100_hz_and_scales_below() -> None:
     g = default_team().gains
-    h100 = gains_for_rate(g, 100.0)
-    for f in ("k1", "k2", "K1", "K2", "kp_att", "kd_att"):
-        np.testing.assert_array_equal(getattr(h100, f), getattr(g, f))
-    h50 = gains_for_rate(g, 50.0)
+    for rate, budget in ((100.0, 0.01), (25.0, 0.0), (50.0, 0.0)):  # lockstep: no delay
+        h = gains_for_rate(g, rate, budget)
+        for f in ("k1", "k2", "K1", "K2", "kp_att", "kd_att"):
+            np.testing.assert_array_equal(getattr(h, f), getattr(g, f))
+    h50 = gains_for_rate(g, 50.0, 0.02)
     s = h50.k1 / g.k1
     np.testing.assert_allclose(h50.k2, g.k2 * s * s)
     assert np.all(s < 0.9)
     np.testing.assert_array_equal(h50.kp_att, g.kp_att)
-    h25 = gains_for_rate(g, 25.0)
-    assert np.all(h25.K1 < g.K1) and np.all(h25.k1 < h50.k1)
+    np.testing.assert_array_equal(h50.K1, g.K1)  # the 6 rad/s payload loop keeps its damping
+    h50_30 = gains_for_rate(g, 50.0, 0.03)  # ct_demo's real-time budget: two ticks at 50 Hz
+    assert np.all(h50_30.k1 < h50.k1) and np.all(h50_30.K1 < g.K1)
+    h100_30 = gains_for_rate(g, 100.0, 0.03)  # three ticks at 100 Hz
+    assert np.all(h100_30.k1 < g.k1) and np.all(h100_30.k1 > h50_30.k1)
+    for h, rate in ((h50_30, 50.0), (h100_30, 100.0)):
+        for kp, kd in zip(h.k2, h.k1):
+            assert sampled_damping(kp, kd, 1.0 / rate, delay_ticks(0.03, rate)) >= ZETA_MIN - 1e-5
     with pytest.raises(ValueError, match="control_rate_hz"):
-        gains_for_rate(g, float("nan"))
+        gains_for_rate(g, float("nan"), 0.0)
 
 
 def _reference(team, t: float) -> PayloadReference:
@@ -112,7 +127,7 @@ def _transport(gains, rate_hz: float, delay_ticks: int, seconds: float = 5.0) ->
 
 def test_rate_gains_carry_the_payload_with_late_commands_at_50_hz() -> None:
     g = default_team().gains
-    derived = gains_for_rate(g, 50.0)
+    derived = gains_for_rate(g, 50.0, 0.02)  # commands up to a period late
     assert _transport(g, 50.0, 1) > 100.0                  # tuned at 100 Hz: cables lost
     late = _transport(derived, 50.0, 1)
     on_time_nominal, on_time = _transport(g, 50.0, 0), _transport(derived, 50.0, 0)

@@ -8,8 +8,9 @@ exactly, one axis with a delay of ``d`` periods is ::
 
     x_{k+1} = A x_k - B K x_{k-d},   A = [[1, T], [0, 1]],  B = [T^2/2, T]^T,  K = [kp, kd]
 
-whose poles ``z`` map to ``s = ln(z) / T``; its damping is ``min(-Re s / |s|)`` (a pole outside
-the unit circle: negative). The team's default UAV gains (k1 = 24 1/s, k2 = 144 1/s^2, a
+whose poles ``z`` map to ``s = ln(z) / T``; its damping is ``min(-Re s / |s|)`` over the poles
+that outlast a tick (``|z| >= 0.5``; the delay line adds fast poles near the origin whose
+angle says nothing about ringing), negative if a pole is outside the unit circle. The team's default UAV gains (k1 = 24 1/s, k2 = 144 1/s^2, a
 critically damped 12 rad/s) were tuned at 100 Hz: there the delayed loop keeps a damping of
 1.0, at 50 Hz 0.43 and at 25 Hz it is unstable. Measured in the core closed loop (the 8-UAV
 team carrying the payload 0.9 m along x at up to 0.3 m/s, ``tests/unit/test_rate_gains.py``):
@@ -22,10 +23,13 @@ error stayed at 1.15 mm. With commands on time: 0.53 mm (team's gains) against 0
 below ``zeta_min``; then it scales the pair as ``(s kd, s^2 kp)`` (the same continuous damping
 ratio, a bandwidth ``s`` times lower) with the largest ``s`` that meets it (bisection). The
 attitude gains are left alone: that loop runs onboard (sim_node's physics rate), not at the
-control rate. ``delay_ticks = 1`` is the default. In lockstep, and in real time when a command arrives within
-its period (sim_node advances the physics over the period that just ended, with the commands
-computed from its start), the delay is 0; a command that misses the timer is applied a period
-later, and under load many do (the trace of issue 15: up to 2,800 of 8,000 at 100 Hz).
+control rate. The delay comes from the deployment as a latency budget [s] (:func:`delay_ticks`): in lockstep
+it is 0 (a tick waits for its commands) and the team's gains stand at 25 Hz and up. In real
+time sim_node advances the physics over the period that just ended with the commands computed
+from its start, so a command within its period has no delay; one that misses the timer is
+applied a period later, and under load many do (the trace of issue 15: up to 2,800 of 8,000
+at 100 Hz, latency p99 20-60 ms). ct_demo's real-time runs give the controllers a budget of
+30 ms (``scenario.REALTIME_LATENCY_BUDGET_S``).
 """
 from __future__ import annotations
 
@@ -37,6 +41,16 @@ import numpy as np
 from ..model import Gains
 
 ZETA_MIN = 0.7  # [-] damping the sampled, delayed loops keep
+SLOW_POLE = 0.5  # [-] poles with |z| below this die within a tick: not counted in the damping
+
+
+def delay_ticks(latency_budget_s: float, control_rate_hz: float) -> int:
+    """Whole periods a command may arrive late: ``ceil(latency_budget_s * control_rate_hz)``."""
+    b, r = float(latency_budget_s), float(control_rate_hz)
+    if not (math.isfinite(b) and b >= 0.0 and math.isfinite(r) and r > 0.0):
+        raise ValueError(f"need latency_budget_s >= 0 and control_rate_hz > 0, got {latency_budget_s!r}, "
+                         f"{control_rate_hz!r}")
+    return int(math.ceil(b * r - 1e-9))
 
 
 def sampled_damping(kp: float, kd: float, period_s: float, delay_ticks: int = 1) -> float:
@@ -54,9 +68,11 @@ def sampled_damping(kp: float, kd: float, period_s: float, delay_ticks: int = 1)
     for j in range(d):
         F[2 + 2 * j:4 + 2 * j, 2 * j:2 * j + 2] = np.eye(2)
     z = np.linalg.eigvals(F)
-    z = z[np.abs(z) > 1e-12]  # the delay line's poles at the origin have no s
     if np.any(np.abs(z) >= 1.0):
         return -1.0
+    z = z[np.abs(z) >= SLOW_POLE]
+    if z.size == 0:
+        return 1.0
     s = np.log(z.astype(complex)) / T
     return float(np.min(-s.real / np.abs(s)))
 
@@ -86,14 +102,13 @@ def _scaled(kp: np.ndarray, kd: np.ndarray, period_s: float, delay_ticks: int,
     return kp * s * s, kd * s
 
 
-def gains_for_rate(gains: Gains, control_rate_hz: float, delay_ticks: int = 1,
+def gains_for_rate(gains: Gains, control_rate_hz: float, latency_budget_s: float,
                    zeta_min: float = ZETA_MIN) -> Gains:
     """``gains`` with the outer loops (k1/k2 of (27), K1/K2 of (23)) scaled for sampling at
-    ``control_rate_hz`` [Hz] (module docstring); per axis, attitude gains unchanged."""
-    rate = float(control_rate_hz)
-    if not (math.isfinite(rate) and rate > 0.0):
-        raise ValueError(f"control_rate_hz must be > 0, got {control_rate_hz!r}")
-    T = 1.0 / rate
-    k2, k1 = _scaled(np.asarray(gains.k2, float), np.asarray(gains.k1, float), T, delay_ticks, zeta_min)
-    K2, K1 = _scaled(np.asarray(gains.K2, float), np.asarray(gains.K1, float), T, delay_ticks, zeta_min)
+    ``control_rate_hz`` [Hz] with commands up to ``latency_budget_s`` [s] late (module
+    docstring); per axis, attitude gains unchanged."""
+    d = delay_ticks(latency_budget_s, control_rate_hz)
+    T = 1.0 / float(control_rate_hz)
+    k2, k1 = _scaled(np.asarray(gains.k2, float), np.asarray(gains.k1, float), T, d, zeta_min)
+    K2, K1 = _scaled(np.asarray(gains.K2, float), np.asarray(gains.K1, float), T, d, zeta_min)
     return replace(gains, k1=k1, k2=k2, K1=K1, K2=K2)
