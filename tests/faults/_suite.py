@@ -124,13 +124,71 @@ def run_b(runs_dir: Path, duration_s: float, *, extra: Sequence[tuple[str, list[
         return s, str(exc)
 
 
+def _reference_timeout_s() -> float:
+    """reference_timeout_s of the controllers in ros_ws/config/controllers.yaml (what ct_demo
+    starts task space and anchor reference with)."""
+    import yaml
+
+    cfg = yaml.safe_load((HERE.parents[1] / "ros_ws" / "config" / "controllers.yaml").read_text())
+    return float(cfg["/**"]["ros__parameters"]["reference_timeout_s"])
+
+
+def held_reference_positions(run: Any, t: np.ndarray, timeout_s: float) -> np.ndarray:
+    """(K, 3) payload reference positions [m] at times t as the controllers hold them
+    (controller_node.common.ReferenceTracker): the newest accepted reference extrapolated
+    (second order) while it is at most ``timeout_s`` old; older, extrapolated to its stamp +
+    timeout, then braked to rest (conversions.braking_reference) and held. NaN before the
+    first reference."""
+    from controller_node.conversions import braking_reference, extrapolate_reference
+
+    from cable_transport.control.task_space import PayloadReference
+
+    out = np.full((len(t), 3), np.nan)
+    if len(run.ref_t) == 0:
+        return out
+    idx = np.searchsorted(run.ref_t, t + 1e-9, side="right") - 1
+    for k, j in enumerate(idx):
+        if j < 0:
+            continue
+        v, a = run.ref_v[j], run.ref_a[j]
+        ref = PayloadReference(p_W=run.ref_p[j], R_WL=np.eye(3), v_W=v[:3], omega_W=v[3:],
+                               a_W=a[:3], omegadot_W=a[3:])
+        age = float(t[k] - run.ref_t[j])
+        if timeout_s <= 0.0 or age <= timeout_s:
+            out[k] = extrapolate_reference(ref, age).p_W
+        else:
+            out[k] = braking_reference(extrapolate_reference(ref, timeout_s), age - timeout_s).p_W
+    return out
+
+
 def errors(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(t [s, sim], payload position error [m]) of a recording, from the accepted references."""
-    from cable_transport_tools.report import tracking_errors
+    """(t [s, sim], payload position error [m]) of a recording: the true payload position
+    against the accepted references as the controllers use them (:func:`held_reference_positions`).
+
+    ct_report's figure extrapolates the newest reference for ever; while the teleop node is
+    dead (a SIGKILL trial, several seconds before its restart publishes again) the controllers
+    brake the stale reference to rest, and that figure grew with the outage (0.28 m/s x 8.8 s
+    = 2.45 m in make faults) although the payload followed the braked reference within mm."""
     from cable_transport_tools.runlog import load_run
 
-    t, e_p, _e_r, _ok = tracking_errors(load_run(path))
-    return t, e_p
+    run = load_run(path)
+    st = run.state_true
+    if st is None:
+        return np.zeros(0), np.zeros(0)
+    p_ref = held_reference_positions(run, st.t, _reference_timeout_s())
+    return st.t, np.linalg.norm(st.p_W - p_ref, axis=1)
+
+
+WARMUP_S = 1.0  # [s, sim] after the first reference, left out of the maximum (as ct_report does)
+
+
+def max_error(t: np.ndarray, e_p: np.ndarray, warmup_s: float = WARMUP_S) -> float | None:
+    """Largest error [m] from ``warmup_s`` after its first finite value (None if none)."""
+    ok = np.isfinite(e_p)
+    if not np.any(ok):
+        return None
+    sel = ok & (t >= t[ok][0] + warmup_s)
+    return float(np.max(e_p[sel])) if np.any(sel) else None
 
 
 def recovery_s(t: np.ndarray, e_p: np.ndarray, t_fault_end: float,

@@ -1,7 +1,8 @@
 """Fault classes 3 and 4: a node SIGKILLed mid-run and restarted by ct_demo's supervisor, and a
 node SIGSTOPped for 0.2 s, 1 s or 5 s and then continued (issue 14).
 
-Per trial: peak payload error, recovery time (from the restart / the SIGCONT until the error
+Per trial: peak payload error (against the reference as the controllers hold it: a stale one
+brakes to rest, _suite.errors), slack events, recovery time (from the restart / the SIGCONT until the error
 stays under 5 mm), lockstep timeouts (in lockstep a tick without all commands advances after
 lockstep_timeout_s = 0.5 s of wall time with the held, then the safe commands: a dead or
 stopped node costs about one timeout per 0.5 s, by design), whether every tick after the
@@ -83,9 +84,12 @@ def _fault_trial(runs: Path, node: str, action: str, at_s: float, hold_s: float,
         after = steps[(tt[1:] >= t_back - 0.02) & (tt[1:] <= t_back + 0.5)]
         extra["thrust_step_N"] = float(after.max()) if after.size else None
         extra["thrust_step_before_N"] = float(before.max()) if before.size else None
-    ok = status == "completed" and rejoined and s["max_pos_err_m"] is not None
+    extra["report_max_pos_err_m"] = s["max_pos_err_m"]  # against the newest reference extrapolated for ever
+    extra["slack_events"] = s.get("sim_slack_events")
+    err = _suite.max_error(t, e_p)
+    ok = status == "completed" and rejoined and err is not None
     rec = _suite.recovery_s(t, e_p, t_back)
-    return _suite.Trial(survived=ok and rec is not None, max_pos_err_m=s["max_pos_err_m"],
+    return _suite.Trial(survived=ok and rec is not None, max_pos_err_m=err,
                         recovery_s=rec, lockstep_timeouts=_suite.timeouts(s), extra=extra)
 
 
