@@ -18,6 +18,8 @@
   <exec_depend>cable_transport_ros</exec_depend>
   <exec_depend>cable_transport_msgs</exec_depend>
   <exec_depend>controller_node</exec_depend>
+  <exec_depend>sim_node</exec_depend>
+  <exec_depend>teleop_node</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

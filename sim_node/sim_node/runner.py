@@ -20,9 +20,9 @@ from typing import Any
 
 import rclpy
 from cable_transport_ros.cli import answer_help
+from cable_transport_ros.config_errors import init_or_report
 from cable_transport_ros.executor import LeanExecutor
 from rclpy.exceptions import ParameterException
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.signals import SignalHandlerOptions
 
@@ -56,10 +56,9 @@ class _StopOnSignal:
 def main(args: list[str] | None = None) -> int:
     if answer_help('sim_node', HELP_SUMMARY, help_docs(), args, HELP_EXAMPLE, HELP_NOTES):
         return 0
-    try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    except _rclpy.RCLError as err:  # a bad --params-file or --ros-args
-        print(f'sim_node: configuration error: {err}', file=sys.stderr)
+    # a bad --params-file or --ros-args: one line, exit 2; remembers args for the check of
+    # undeclared overrides (params.py), also when main(args) is called in-process
+    if not init_or_report('sim_node', args, signal_handler_options=SignalHandlerOptions.NO):
         return 2
     handler = _StopOnSignal()
     for s in STOP_SIGNALS:
