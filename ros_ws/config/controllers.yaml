@@ -13,6 +13,8 @@
     team_config: ""              # "" = packaged default team; read-only; give the same file to every node
     diagnostics_period_s: 1.0    # [s] ~/diagnostics period (read-only)
     state_timeout_s: 1.0         # [s, wall] no /sim/state for this long -> WARN, timeouts += 1 (0 = off)
+    # latency_budget_s: 0.0      # [s, wall] (uav_controller, task_space_controller) commands may arrive this late:
+    #                            # outer-loop gains scaled for control_rate_hz and it (ct_demo: 0.03 in real time)
     # --- uav_controller (every uav_controller_<i>) ---
     vehicle_mode: attitude       # attitude (thrust + R_d + omega_d, onboard loop (28)) | torque ((28) here)
     setpoint_timeout_s: 0.1      # [s, sim] anchor reference older -> hover in place at the current position
