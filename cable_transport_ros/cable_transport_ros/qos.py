@@ -9,7 +9,8 @@ valid message per tick is in flight on each of these topics, and a node that rea
 late (CPU-starved) must still find it there. A KEEP_LAST reader keeps the newest ``depth``
 samples of all publishers together, so another publisher's garbage at 10x the control rate
 (the fault suite's flood, 1 kHz at 100 Hz) evicts the valid sample once the node has not read
-for depth / 1.1 kHz: 9 ms at the old depth 10. Rejected messages cost only a counter
+for depth / 1.1 kHz: 9 ms at the old depth 10, while a probe node on the flooded /sim/state of
+a B run (load 14) went up to 87.5 ms without running and then drained 63 samples at once. Rejected messages cost only a counter
 (``cable_transport_ros.validate``), but an evicted valid one costs the tick (a lockstep timeout).
 A queue holds samples only while the node is behind: the cost of the depth is the memory of
 the samples actually queued, not ``depth`` preallocated ones (a SystemState reader of 8 UAVs:
