@@ -6,7 +6,7 @@ only converts messages and runs it on a timer of the node clock (sim time with u
 
 Subscribes ``/joy`` (sensor_msgs/Joy), ``/teleop/cmd_vel`` (geometry_msgs/Twist, no dead-man:
 the publisher is trusted, the watchdog still applies) and ``/sim/state`` (only until the first
-state gives the initial reference pose). Publishes ``/payload/reference`` at ``rate_hz``,
+valid state, checked like the controllers check it, gives the initial reference pose). Publishes ``/payload/reference`` at ``rate_hz``,
 ``/internal_motion`` on change and at 1 Hz, ``/teleop/diagnostics`` at 1 Hz.
 ``PayloadReference.tick`` is the simulator tick the reference was computed for:
 round(stamp * ``control_rate_hz``), i.e. k with t_k = stamp on the simulator's /clock
@@ -107,7 +107,7 @@ class TeleopNode(Node):
             problem = conv.initial_state_problem(msg, self.cfg.control_rate_hz)
             if problem == "tick_stamp":
                 problem += (f" (stamp is not the sim time of its tick at control_rate_hz "
-                            f"{self.cfg.control_rate_hz:g}: set sim_node's rate)")
+                            f"{self.cfg.control_rate_hz:g}: set control_rate_hz to sim_node's)")
             if problem is not None:
                 raise ValueError(problem)
             self._init_pose = conv.body_state_pose(msg.payload)
