@@ -17,13 +17,13 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 TIMEOUT_LINE = re.compile(r"tick (\d+): no command from (.*?) within lockstep_timeout_s")
-START_LINE = re.compile(r"tick 0 (?:goes out|went out).*")
 
 
 def tick0_topics(mcap: Path) -> dict[str, bool]:
@@ -39,7 +39,7 @@ def tick0_topics(mcap: Path) -> dict[str, bool]:
     return seen
 
 
-def one_run(scenario: str, seconds: float, domain: int, per_uav: bool) -> dict:
+def one_run(scenario: str, seconds: float, domain: int, per_uav: bool, keep: Path | None = None) -> dict:
     from cable_transport_tools.demo import run_scenario
     from cable_transport_tools.scenario import load_scenario
 
@@ -57,6 +57,8 @@ def one_run(scenario: str, seconds: float, domain: int, per_uav: bool) -> dict:
         sim_log = (logs / "sim_node.log").read_text(errors="replace")
         mcaps = sorted(Path(d).glob("*.mcap"))
         topics = tick0_topics(mcaps[0]) if mcaps else {}
+        if keep is not None and (err or TIMEOUT_LINE.search(sim_log)):
+            shutil.copytree(logs, keep / f"{logs.name}-domain{domain}")
     diag = s.get("sim_diagnostics", {})
     return {
         "domain": domain, "error": err, "wall_s": round(wall, 1),
@@ -77,10 +79,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--domain-base", type=int, default=150)
     ap.add_argument("--per-uav-topics", action="store_true")
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--keep-logs", type=Path, metavar="DIR", help="copy the logs of runs with a timeout here")
     a = ap.parse_args(argv)
     runs = []
     for k in range(a.runs):
-        r = one_run(a.scenario, a.seconds, a.domain_base + k % 20, a.per_uav_topics)
+        r = one_run(a.scenario, a.seconds, a.domain_base + k % 20, a.per_uav_topics, a.keep_logs)
         runs.append(r)
         print(json.dumps({k: v for k, v in r.items() if k != "startup_lines"}), flush=True)
     bad = [r for r in runs if r["lockstep_timeouts"] or r["error"]]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import fnmatch
 import json
 import os
 import sys
@@ -52,6 +53,7 @@ SIM_NICE_REALTIME = -10
 
 
 READY_TIMEOUT_S = 60.0  # [s, wall] longest wait for the controllers before sim_node starts
+START_SETTLE_S = 1.5    # [s, wall] the graph unchanged this long before sim_node starts
 
 
 def _controller_topics(sc: Scenario, num_ground: int = 0) -> list[str]:
@@ -60,6 +62,37 @@ def _controller_topics(sc: Scenario, num_ground: int = 0) -> list[str]:
     first tick, and the simulator's lockstep timed out 12 times)."""
     return ["/task_space/command", "/tensions", *(f"/uav{i}/command" for i in range(sc.num_uavs)),
             *(f"/ground{j}/command" for j in range(num_ground))]
+
+
+def _chain_inputs(sc: Scenario, num_ground: int = 0) -> list[str]:
+    """The topics of the tick chain that a controller subscribes to (GRAPH_CONTRACT.md,
+    "Tick protocol"): sim_node starts once each has a subscriber (issue 14)."""
+    return ["/sim/state", "/task_space/command", "/tensions",
+            *(f"/uav{i}/anchor_reference" for i in range(sc.num_uavs)),
+            *(f"/ground{j}/wrench_setpoint" for j in range(num_ground))]
+
+
+def _chain_outputs(sc: Scenario, num_ground: int = 0) -> list[str]:
+    """What the controllers publish every tick, the per-UAV and per-robot links included."""
+    return [*_controller_topics(sc, num_ground), *(f"/uav{i}/anchor_reference" for i in range(sc.num_uavs)),
+            *(f"/ground{j}/wrench_setpoint" for j in range(num_ground))]
+
+
+def _with_state_subscribers(argv: list[str], n: int) -> list[str]:
+    """sim_node's ``argv`` with its ``startup_subscribers`` entry of /sim/state raised to ``n``
+    (added if absent); the other entries as they were."""
+    import yaml
+
+    key = "startup_subscribers:="
+    at = next((k for k, a in enumerate(argv) if a.startswith(key)), None)
+    entries = [str(e) for e in (yaml.safe_load(argv[at][len(key):]) or [])] if at is not None else []
+    have = [int(e.partition(":")[2] or 1) for e in entries if e.partition(":")[0] == "/sim/state"]
+    entries = [e for e in entries if e.partition(":")[0] != "/sim/state"]
+    entries.append(f"/sim/state:{max([n, *have])}")
+    value = key + json.dumps(entries, separators=(",", ":"))
+    if at is not None:
+        return [*argv[:at], value, *argv[at + 1:]]
+    return [*argv, *([] if "--ros-args" in argv else ["--ros-args"]), "-p", value]
 
 
 def _schedule(name: str, pid: int, realtime: bool) -> str:
@@ -99,16 +132,33 @@ class _Progress:
                 if kv.key == "sim_time_s":
                     self.sim_time = float(kv.value)
 
-    def wait_for_publishers(self, topics: list[str], min_s: float, timeout_s: float) -> list[str]:
-        """Spin until every topic has a publisher, at least ``min_s`` and at most ``timeout_s``
-        [s, wall]; returns the topics still without one."""
+    def wait_for_chain(self, publishers: Sequence[str], subscribers: Sequence[str], settle_s: float,
+                       timeout_s: float) -> list[str]:
+        """Spin until every topic of ``publishers`` has a publisher and every one of
+        ``subscribers`` a subscriber, and then the graph (as this node sees it: each topic's
+        publisher and subscriber counts) stayed as it is for ``settle_s``; at most
+        ``timeout_s`` [s, wall]. Returns what is still missing ("a publisher of T")."""
         t0 = time.monotonic()
+        graph, changed = None, t0
         while True:
-            missing = [t for t in topics if self.node.count_publishers(t) == 0]
-            waited = time.monotonic() - t0
-            if (not missing and waited >= min_s) or waited >= timeout_s:
+            now = time.monotonic()
+            g = self.graph()
+            if g != graph:
+                graph, changed = g, now
+            missing = [f"a publisher of {t}" for t in publishers if self.node.count_publishers(t) == 0]
+            missing += [f"a subscriber of {t}" for t in subscribers if self.node.count_subscribers(t) == 0]
+            if (not missing and now - changed >= settle_s) or now - t0 >= timeout_s:
                 return missing
             self.spin(0.05)
+
+    def graph(self) -> frozenset:
+        """Every topic with its publisher and subscriber counts, as this node sees them."""
+        n = self.node
+        return frozenset((t, n.count_publishers(t), n.count_subscribers(t))
+                         for t, _types in n.get_topic_names_and_types())
+
+    def count_subscribers(self, topic: str) -> int:
+        return self.node.count_subscribers(topic)
 
     def hold_sim(self, on: bool, timeout_s: float = 5.0) -> bool:
         """Set sim_node's ``hold`` parameter (lockstep: no tick advances while on); True if it
@@ -251,12 +301,23 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
             for name, argv in commands:
                 if name == "sim_node":
                     # the first tick once the controllers publish (the distributor warms up
-                    # its solver first) and the graph has had time to discover itself
-                    missing = progress.wait_for_publishers(
-                        _controller_topics(sc, hetero.num_ground if hetero else 0), 1.5, READY_TIMEOUT_S)
+                    # its solver first), every link of the tick chain has its subscriber and
+                    # the graph has settled (issue 14: a tick sent before a reader matched is
+                    # lost to it, and the tick times out)
+                    ground = hetero.num_ground if hetero else 0
+                    missing = progress.wait_for_chain(_chain_outputs(sc, ground), _chain_inputs(sc, ground),
+                                                      START_SETTLE_S, READY_TIMEOUT_S)
                     if missing and not quiet:
-                        print(f"  {sc.name}: no publisher of {', '.join(missing)} after "
-                              f"{READY_TIMEOUT_S:.0f} s; starting the simulator anyway", flush=True)
+                        print(f"  {sc.name}: no {', '.join(m.removeprefix('a ') for m in missing)} "
+                              f"after {READY_TIMEOUT_S:.0f} s; starting the simulator anyway", flush=True)
+                    # tick 0 waits until sim_node sees every /sim/state subscriber there is now
+                    # plus the recorder's (it subscribes once the topic has a publisher): the
+                    # scenario's count alone was met by the recorder and one controller while
+                    # the task-space controller was still undiscovered
+                    recorded = not any(fnmatch.fnmatchcase("/sim/state", pattern)
+                                       for pattern in rec_params.get("exclude", []))
+                    argv = _with_state_subscribers(
+                        argv, progress.count_subscribers("/sim/state") + int(recorded))
                     if flown:  # the terminal is the pilot's from here on (no progress lines)
                         pname, pargv = pilot_command(pilot, sc.params)
                         pilot_proc = Pilot.start(pname, launch(pname, pargv), env)
