@@ -94,7 +94,8 @@ class StartupCheck:
         n = self._node
 
         def names(infos) -> str:  # noqa: ANN001 - rclpy TopicEndpointInfo list
-            return ', '.join(sorted(i.node_name for i in infos)) or 'nobody'
+            return ', '.join(sorted(f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in infos)) \
+                or 'nobody'
 
         cmd = '; '.join(f'{t} <- {names(n.get_publishers_info_by_topic(t))}' for t in self.command_topics)
         return f'/sim/state -> {names(n.get_subscriptions_info_by_topic("/sim/state"))}; {cmd}'

@@ -91,7 +91,7 @@ def test_a_late_sim_state_subscriber_still_gets_tick_0(ros_process):
     err = proc.stderr()
     # the start line names whom tick 0 went to: both subscribers, and it took no timeout
     start = re.search(r'tick 0 goes out now: /sim/state -> ([^;]*);', err)
-    assert start and {'late_sub_driver', 'late_sub_controller'} <= set(start.group(1).split(', ')), err
+    assert start and {'/late_sub_driver', '/late_sub_controller'} <= set(start.group(1).split(', ')), err
     assert 'no command from' not in err, err
 
 
