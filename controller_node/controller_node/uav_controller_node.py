@@ -20,7 +20,7 @@ feed-forward of the measured cable tension along the measured cable direction, y
 A command for tick k is then published at once (counted in ``hover_ticks``) and a late anchor
 reference for k is ignored. The first fresh setpoint ends the episode. With ``setpoint`` the
 node has no state without a setpoint and publishes nothing; the vehicle's own command timeout
-takes over (the simulator holds the last command ``command_timeout_s``, then hovers level).
+takes over (the simulator holds the last command ``command_timeout_s``, then holds position).
 """
 from __future__ import annotations
 

@@ -323,15 +323,6 @@ def stack_rows(rows: Sequence[UavRow]) -> Any:
                      torque_B=np.array([r.torque_B for r in rows], dtype=float).reshape(-1, 3))
 
 
-def level_row(thrust: float, R_WB: Array) -> UavRow:
-    """Safe default: ``thrust`` [N] with a level attitude keeping the current yaw of R_WB."""
-    yaw = math.atan2(R_WB[1, 0], R_WB[0, 0])
-    c, s = math.cos(yaw), math.sin(yaw)
-    R_d = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return UavRow(mode=MODE_ATTITUDE, thrust=float(thrust), R_d=R_d, omega_d_B=np.zeros(3),
-                  torque_B=np.zeros(3))
-
-
 def ground_wrench_from_command(cmd: GroundCommand, n_ground: int) -> tuple[Array | None, str]:
     """GroundCommand -> (wrench (6,) [N, N m; world] or None, reject reason)."""
     w = np.array([cmd.wrench.force.x, cmd.wrench.force.y, cmd.wrench.force.z,

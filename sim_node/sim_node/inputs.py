@@ -21,6 +21,7 @@ class CommandInputs:
                                    f'{reason}', throttle_duration_sec=1.0)
             return
         self.table.accept(msg.uav_id, conv.row_from_command(msg), self.state.t)
+        self.phys.release(msg.uav_id)
         self.last_cmd[msg.uav_id] = msg
         if self.c.mode == 'lockstep':
             if self.gate.arrive(msg.uav_id, msg.tick):

@@ -6,7 +6,8 @@ every time is passed in).
 - :class:`CommandTable`: the inputs fed to the physics per UAV. Before a UAV's first command:
   its hover row (the system starts in equilibrium). A command is held for
   ``command_timeout_s`` [s, SIM time] after it arrived; then the UAV falls back to its safe
-  default row (hover thrust, level attitude) and is reported stale.
+  default row (sim_node: its failsafe, hold position; physics.Physics.failsafe_row) and is
+  reported stale.
 - :class:`RealtimeStats`: overruns and missed ticks of a wall-clock paced loop.
 - :class:`LatencyTracker`: state -> last command latency when commands lag the clock.
 """

@@ -100,7 +100,7 @@ class SimNode(CommandInputs, Node):
         return float(self.get_parameter(name).value)
 
     def _safe_row(self, i: int) -> conv.UavRow:
-        return conv.level_row(self.phys.safe_thrust[i], self.state.R_WB[i])
+        return self.phys.failsafe_row(i)  # position hold (physics.py)
 
     def stop(self, why: str) -> None:
         """End the run now (a signal, runner.py): no further tick; the spin returns."""

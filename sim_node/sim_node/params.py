@@ -40,8 +40,9 @@ PARAMS: list[tuple[str, Any, str, tuple[float, float] | None, bool]] = [
      (0.0, 1e7), False),
     ('lockstep_timeout_s', 0.5, 'Lockstep: advance with the last commands after this wall '
      'time [s] without all commands of the tick (counted)', (1e-3, 600.0), False),
-    ('command_timeout_s', 0.1, 'A UAV without a new command for this sim time [s] gets the '
-     'safe default (hover thrust, level attitude)', (0.0, 600.0), False),
+    ('command_timeout_s', 0.1, 'A UAV without a new command for this sim time [s] holds its '
+     'position (its failsafe: the outer loop on the point where the commands stopped)',
+     (0.0, 600.0), False),
     ('hold', False, 'Lockstep: while true no tick advances (no timeout is counted; the tick '
      'whose commands all arrived meanwhile advances on release). ct_demo holds the simulator '
      'while it restarts a recorder that died, so no tick goes unrecorded', None, False),

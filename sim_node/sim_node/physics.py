@@ -8,6 +8,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from cable_transport.control.uav import AnchorSetpoint, UavState, position_control
+from cable_transport.kinematics import cable_geometry
 from cable_transport.sim import advance, hover_inputs, initial_state, measure
 
 from . import conversions as conv
@@ -22,13 +24,13 @@ class Physics:
         self.state = initial_state(team)
         hover = hover_inputs(team, self.state)
         self.hover_rows = conv.rows_from_inputs(hover)
-        self.safe_thrust = [float(hover.thrust[i] * hover.R_d[i][2, 2]) for i in range(m)]
         G = len(team.ground)
         self.ground_wrench = np.zeros((G, 6)) if G else None  # commanded u_g [N, N m; world]
         self.grasp_wrench = np.zeros((G, 6))  # h_g of the last tick [N, N m; world]
         self.tension = np.zeros(m) if self.state.tension is None else np.array(self.state.tension)
         self.taut, self.residual = np.array(self.state.taut, dtype=bool), np.zeros(m)
         self.slack_events = self.taut_events = 0
+        self._hold: dict[int, np.ndarray] = {}  # UAV -> position [m, world] its failsafe holds
         # Load the compiled physics kernel now (numba's on-disk cache: ~1 s the first time),
         # not inside the first ticks: in real-time mode that stall counted as missed ticks.
         # Twice: advance returns read-only arrays, another specialisation of the kernel (57 ms
@@ -49,6 +51,31 @@ class Physics:
             self.grasp_wrench = np.asarray(info.grasp_wrench, dtype=float).reshape(-1, 6)
         self.slack_events += int(info.slack_events)
         self.taut_events += int(info.taut_events)
+
+    def failsafe_row(self, i: int) -> conv.UavRow:
+        """The command of UAV ``i`` while it gets none (after ``command_timeout_s``): its
+        autopilot holds the position where the commands stopped, the outer loop (27) of the
+        core with zero velocity and acceleration, and the cable force it measures now (the
+        tick's tension along the cable's direction) as feed-forward, gated as in the
+        controllers. Before, the fallback was hover thrust at a level attitude: with a sloped
+        taut cable that is no equilibrium, the UAV drifted and the team sagged (a task-space
+        controller stopped for 11 s mid-transport: 73 slack events, 45 mm, no recovery)."""
+        s, team = self.state, self.c.team
+        hold = self._hold.setdefault(i, np.array(s.a_W[i], dtype=float))
+        n_W, _ = cable_geometry(s.p_W, s.R_WL, team.payload.attachments_L, s.a_W)
+        R = np.asarray(s.R_WB[i], dtype=float)
+        t_i = max(float(self.tension[i]), 0.0)
+        z3 = np.zeros(3)
+        sp = AnchorSetpoint(a_W=hold, v_W=z3, acc_W=z3, n_W=n_W[i], tension=t_i,
+                            yaw=float(np.arctan2(R[1, 0], R[0, 0])), tension_measured=t_i)
+        cmd = position_control(team.uavs[i], team.gains, UavState(s.a_W[i], s.v_uav_W[i], R, s.omega_B[i]),
+                               sp, team.gravity)
+        return conv.UavRow(mode=conv.MODE_ATTITUDE, thrust=float(cmd.thrust), R_d=np.asarray(cmd.R_d),
+                           omega_d_B=np.asarray(cmd.omega_d_B), torque_B=z3)
+
+    def release(self, i: int) -> None:
+        """UAV ``i`` is commanded again: its failsafe lets go of the held position."""
+        self._hold.pop(i, None)
 
     def measured(self) -> Any:
         """The noisy state of /sim/state."""

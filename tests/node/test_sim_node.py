@@ -293,3 +293,23 @@ def test_lockstep_runs_are_reproducible_with_the_same_seed():
         for key in x:
             assert np.array_equal(x[key], y[key]), key
     assert not np.array_equal(a[5]['p_W'], c[5]['p_W'])
+
+
+def test_a_uav_without_commands_holds_its_position(ctx):
+    """Issue 14: once a UAV's commands stop for command_timeout_s its autopilot holds the
+    position where they stopped, with the cable force it measures as feed-forward. The level
+    hover it got before is no equilibrium on a sloped taut cable: the UAV drifted off (556 mm in
+    1.5 s here) and the fault suite's stopped controllers left the team with slack cables."""
+    sim, drv, ex = _setup(ctx, lockstep_timeout_s=0.01, command_timeout_s=0.05, duration_s=1.5)
+    drv.silent, drv.silent_from_tick = {2}, 5
+    try:
+        assert spin_until(ex, lambda: sim.finished.done(), timeout=120.0)
+        assert sim.table.stale() == [2]
+        at = {s.tick: conv.system_state_arrays(s) for s in drv.true}
+        a0 = at[5]['a_W'][2]
+        drift = max(np.linalg.norm(at[k]['a_W'][2] - a0) for k in at if k >= 5)
+        assert drift < 5e-3, drift
+        assert max(np.linalg.norm(at[k]['p_W'] - TEAM.initial.p_W) for k in at) < 5e-3
+        assert all(at[k]['taut'].all() for k in at)
+    finally:
+        _teardown(sim, drv, ex)

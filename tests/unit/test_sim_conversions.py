@@ -188,14 +188,6 @@ def test_rows_stack_into_core_inputs_and_back():
     assert back.mode.dtype.kind == 'i'
 
 
-def test_level_row_keeps_yaw_and_zeroes_roll_pitch():
-    R = rpy_to_rot([0.3, -0.2, 1.1])
-    row = conv.level_row(12.0, R)
-    assert row.mode == conv.MODE_ATTITUDE and row.thrust == 12.0
-    assert np.allclose(row.R_d, rpy_to_rot([0.0, 0.0, 1.1]))
-    assert np.allclose(row.omega_d_B, 0) and np.allclose(row.torque_B, 0)
-
-
 def test_ground_command_validation():
     cmd = GroundCommand(robot_id=0)
     cmd.wrench.force.x = 2.0
