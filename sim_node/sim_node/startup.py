@@ -41,6 +41,7 @@ class StartupCheck:
         self._changed_at = t_created           # [s, wall] when it last changed
         self._reported_at = t_created          # [s, wall] last "still waits for" line
         self._now = t_created                  # [s, wall] of the last poll
+        self._last_change = ''                 # the topics whose counts changed last
 
     @property
     def settles(self) -> bool:
@@ -107,10 +108,16 @@ class StartupCheck:
         if self.settles:
             graph = self.graph()
             if graph != self._graph:
+                if self._graph is not None:
+                    topics = sorted({t for t, _p, _s in graph ^ self._graph})
+                    more = f' (+{len(topics) - 3})' if len(topics) > 3 else ''
+                    self._last_change = ', '.join(topics[:3]) + more
                 self._graph, self._changed_at = graph, now
         if self.ready() and self.unsettled_s() == 0.0:
+            last = (f', the last change ({self._last_change}) at {self._changed_at - self._t_created:.2f} s'
+                    if self._last_change else '')
             self._node.get_logger().info(
-                f'tick 0 goes out now: {self.connections()}; {now - self._t_created:.2f} s after start')
+                f'tick 0 goes out now: {self.connections()}; {now - self._t_created:.2f} s after start{last}')
             return START
         if now - self._t_created >= timeout_s:
             return START_LATE
