@@ -61,7 +61,9 @@ def _controllers(exe: str) -> list[Spec]:
     for s in [TEAM_CONFIG_SPEC, *specs, diagnostics_spec()]:
         rng = None if s.name in ('uav_id', 'robot_id') else s.range  # team-dependent
         out.setdefault(s.name, Spec(s.name, s.default, rng, tuple(s.choices), s.length))
-    return [*out.values(), Spec('queue_depth', 10, (1, 1000))]
+    from cable_transport_ros.qos import LOCKSTEP_QUEUE_DEPTH, QUEUE_DEPTH_RANGE
+
+    return [*out.values(), Spec('queue_depth', LOCKSTEP_QUEUE_DEPTH, QUEUE_DEPTH_RANGE)]
 
 
 def _teleop(exe: str) -> list[Spec]:

@@ -23,6 +23,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.exceptions import NameValidationException, ParameterException
 from cable_transport_ros.cli import USE_SIM_TIME, ParamDoc, answer_help
 from cable_transport_ros.executor import LeanExecutor
+from cable_transport_ros.qos import LOCKSTEP_QUEUE_DEPTH, QUEUE_DEPTH_DESCRIPTION, QUEUE_DEPTH_RANGE
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -31,26 +32,6 @@ from cable_transport.model import Team, default_team, load_team
 
 QOS_CONTROL = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                          depth=10, durability=DurabilityPolicy.VOLATILE)
-
-
-def subscription_qos(node: Node) -> QoSProfile:
-    """QoS of a node's control-path subscriptions: QOS_CONTROL with the depth of the read-only
-    parameter ``queue_depth`` (declared here; default 10).
-
-    ``queue_depth:=1`` keeps only the newest sample, so a consumer that falls behind (real-time
-    mode on a loaded machine) works on the latest state instead of a queue of stale ones:
-    measured with depth 10, commands were applied 8-18 ticks late and the loop went unstable;
-    with depth 1, 3 ticks (median). ct_demo sets it for real-time runs. Publishers keep depth
-    10, so the recorder still gets every sample; in lockstep one sample per tick is in flight.
-    """
-    if not node.has_parameter('queue_depth'):
-        node.declare_parameter('queue_depth', 10, ParameterDescriptor(
-            name='queue_depth', read_only=True,
-            description='history depth of the control-path subscriptions (1 = newest only)',
-            integer_range=[IntegerRange(from_value=1, to_value=1000, step=1)]))
-    depth = int(node.get_parameter('queue_depth').value)
-    return QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                      depth=depth, durability=DurabilityPolicy.VOLATILE)
 
 
 QOS_LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
@@ -452,8 +433,8 @@ def diagnostics_values(arr: DiagnosticArray) -> dict[str, str]:
 # ---------------------------------------------------------------------------------------------
 # main()
 # ---------------------------------------------------------------------------------------------
-QUEUE_DEPTH_DOC = ParamDoc('queue_depth', 10, 'history depth of the control-path subscriptions '
-                           '(1 = newest only; ct_demo uses 1 in real time)', True, 'in [1, 1000]')
+QUEUE_DEPTH_DOC = ParamDoc('queue_depth', LOCKSTEP_QUEUE_DEPTH, QUEUE_DEPTH_DESCRIPTION, True,
+                           f'in [{QUEUE_DEPTH_RANGE[0]}, {QUEUE_DEPTH_RANGE[1]}]')
 
 
 def param_doc(spec: ParamSpec) -> ParamDoc:

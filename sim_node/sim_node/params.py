@@ -57,8 +57,10 @@ PARAMS: list[tuple[str, Any, str, tuple[float, float] | None, bool]] = [
     ('clock_period_s', 0.0, 'Publish /clock at most every this sim time [s]; 0 = every tick. '
      'Only nodes with sim-time timers (teleop, joy_player) need it: fewer deliveries per tick',
      (0.0, 10.0), False),
-    ('queue_depth', 10, 'History depth of the command subscriptions (1 = newest only: a late '
-     'command is replaced, not queued; ct_demo uses 1 in real-time runs)', (1, 1000), True),
+    ('queue_depth', 1000, 'History depth of the command subscriptions: sized, as the '
+     "controllers' (cable_transport_ros.qos), for another publisher's flood while the node is "
+     'behind (1 = newest only: a late command is replaced, not queued; ct_demo uses 1 in '
+     'real-time runs)', (1, 1000), True),
     ('marker_rate_hz', 10.0, 'Rate of /sim/markers [Hz, sim time]; 0 = off', (0.0, 1000.0), False),
     ('restitution', 0.0, 'Restitution of the slack-to-taut cable jerk [-]', (0.0, 1.0), True),
     ('ground_lockstep', False, 'Lockstep: every tick also waits for a /ground{j}/command with its '

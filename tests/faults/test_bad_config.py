@@ -522,7 +522,7 @@ def controller_params(exe: str) -> list[Param]:
     if exe == "ground_controller":  # needs a team with ground robots
         team = load_team(CORE_CFG / "hetero_sec4_sim.yaml")
     out = [_from_spec(s) for s in [TEAM_CONFIG_SPEC, *specs(team), diagnostics_spec()]]
-    return out + [Param("queue_depth", 10, (1, 1000))]
+    return out + [Param("queue_depth", 1000, (1, 1000))]
 
 
 def teleop_params() -> list[Param]:
