@@ -3,8 +3,9 @@
 The summary is computed from the MCAP alone (read back with ``mcap-ros2-support``):
 
 - position / orientation error: TRUE payload pose (``/sim/state_true``) against the payload
-  reference (``/payload/reference``) extrapolated to the state's stamp to second order, as the
-  task-space controller does; orientation error = angle of ``R_d R^T`` [deg];
+  reference (``/payload/reference``) as the task-space controller holds it (:func:`reference_at`:
+  extrapolated to the state's stamp to second order, braked to rest once older than the run's
+  ``reference_timeout_s``); orientation error = angle of ``R_d R^T`` [deg];
 - anchor error: TRUE UAV position at tick k against ``/uav{i}/anchor_reference`` of tick k;
 - tensions: desired (distributed) and the pseudoinverse baseline from ``/tensions``, and the
   simulated ones (``/sim/state_true``: the force each cable delivered over the tick); slack /
@@ -43,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from cable_transport.geometry import quat_to_rot, so3_exp, so3_log
+from cable_transport.geometry import quat_to_rot, so3_log
 
 from .mcap_io import READ_ERRORS, RecordingError, check_recording, damaged
 from .runlog import RunLog, load_run, metadata_value
@@ -51,8 +52,30 @@ from .runlog import RunLog, load_run, metadata_value
 Array = np.ndarray
 
 
-def _reference_at(run: RunLog, t: Array) -> tuple[Array, Array, Array]:
-    """Reference position (K,3), rotation (K,3,3) and validity (K,) at times t."""
+def reference_timeout_s(run: RunLog) -> float:
+    """The controllers' ``reference_timeout_s`` of the run [s, sim]: the scenario's value for
+    the task-space controller if it set one, else the parameter's default."""
+    given = (run.metadata.get("params") or {}).get("task_space_controller", {}).get("reference_timeout_s")
+    if given is not None:
+        return float(given)
+    from cable_transport.model import default_team
+    from controller_node.params import task_space_specs
+
+    return float(next(s.default for s in task_space_specs(default_team()) if s.name == "reference_timeout_s"))
+
+
+def reference_at(run: RunLog, t: Array, timeout_s: float | None = None) -> tuple[Array, Array, Array]:
+    """Reference position (K,3), rotation (K,3,3) and validity (K,) at times t, as the
+    controllers hold it (controller_node.common.ReferenceTracker): the newest accepted
+    reference extrapolated to second order while at most ``timeout_s`` old (default: the
+    run's, :func:`reference_timeout_s`; 0 = for ever); older, extrapolated to its stamp +
+    timeout, then braked to rest and held (controller_node.conversions.braking_reference).
+    Extrapolating a stale reference for ever made a run whose teleop node died report metres
+    of error while the payload followed the braked reference within millimetres."""
+    from cable_transport.control.task_space import PayloadReference
+    from controller_node.conversions import braking_reference, extrapolate_reference
+
+    timeout = reference_timeout_s(run) if timeout_s is None else float(timeout_s)
     K = len(t)
     p = np.full((K, 3), np.nan)
     R = np.tile(np.eye(3), (K, 1, 1))
@@ -64,11 +87,15 @@ def _reference_at(run: RunLog, t: Array) -> tuple[Array, Array, Array]:
         j = idx[k]
         if j < 0:
             continue
-        dt = t[k] - run.ref_t[j]
         v, a = run.ref_v[j], run.ref_a[j]
-        p[k] = run.ref_p[j] + v[:3] * dt + 0.5 * a[:3] * dt * dt
-        R[k] = so3_exp(v[3:] * dt + 0.5 * a[3:] * dt * dt) @ quat_to_rot(run.ref_q[j])
-        ok[k] = True
+        ref = PayloadReference(p_W=run.ref_p[j], R_WL=quat_to_rot(run.ref_q[j]), v_W=v[:3], omega_W=v[3:],
+                               a_W=a[:3], omegadot_W=a[3:])
+        age = float(t[k] - run.ref_t[j])
+        if timeout <= 0.0 or age <= timeout:
+            ref = extrapolate_reference(ref, age)
+        else:
+            ref = braking_reference(extrapolate_reference(ref, timeout), age - timeout)
+        p[k], R[k], ok[k] = ref.p_W, ref.R_WL, True
     return p, R, ok
 
 
@@ -77,7 +104,7 @@ def tracking_errors(run: RunLog) -> tuple[Array, Array, Array, Array]:
     st = run.state_true
     if st is None:
         return np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool)
-    p_ref, R_ref, ok = _reference_at(run, st.t)
+    p_ref, R_ref, ok = reference_at(run, st.t)
     e_p = np.linalg.norm(st.p_W - p_ref, axis=1)
     e_r = np.zeros(len(st.t))
     for k in range(len(st.t)):

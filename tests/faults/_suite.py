@@ -135,40 +135,23 @@ def _reference_timeout_s() -> float:
 
 def held_reference_positions(run: Any, t: np.ndarray, timeout_s: float) -> np.ndarray:
     """(K, 3) payload reference positions [m] at times t as the controllers hold them
-    (controller_node.common.ReferenceTracker): the newest accepted reference extrapolated
-    (second order) while it is at most ``timeout_s`` old; older, extrapolated to its stamp +
-    timeout, then braked to rest (conversions.braking_reference) and held. NaN before the
-    first reference."""
-    from controller_node.conversions import braking_reference, extrapolate_reference
+    (cable_transport_tools.report.reference_at: extrapolated while at most ``timeout_s`` old,
+    then braked to rest and held). NaN before the first reference."""
+    from cable_transport_tools.report import reference_at
 
-    from cable_transport.control.task_space import PayloadReference
-
-    out = np.full((len(t), 3), np.nan)
-    if len(run.ref_t) == 0:
-        return out
-    idx = np.searchsorted(run.ref_t, t + 1e-9, side="right") - 1
-    for k, j in enumerate(idx):
-        if j < 0:
-            continue
-        v, a = run.ref_v[j], run.ref_a[j]
-        ref = PayloadReference(p_W=run.ref_p[j], R_WL=np.eye(3), v_W=v[:3], omega_W=v[3:],
-                               a_W=a[:3], omegadot_W=a[3:])
-        age = float(t[k] - run.ref_t[j])
-        if timeout_s <= 0.0 or age <= timeout_s:
-            out[k] = extrapolate_reference(ref, age).p_W
-        else:
-            out[k] = braking_reference(extrapolate_reference(ref, timeout_s), age - timeout_s).p_W
-    return out
+    p, _R, _ok = reference_at(run, t, timeout_s)
+    return p
 
 
 def errors(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """(t [s, sim], payload position error [m]) of a recording: the true payload position
     against the accepted references as the controllers use them (:func:`held_reference_positions`).
 
-    ct_report's figure extrapolates the newest reference for ever; while the teleop node is
-    dead (a SIGKILL trial, several seconds before its restart publishes again) the controllers
-    brake the stale reference to rest, and that figure grew with the outage (0.28 m/s x 8.8 s
-    = 2.45 m in make faults) although the payload followed the braked reference within mm."""
+    ct_report extrapolated the newest reference for ever until it took the same rule; while
+    the teleop node is dead (a SIGKILL trial, several seconds before its restart publishes
+    again) the controllers brake the stale reference to rest, and that figure grew with the
+    outage (0.28 m/s x 8.8 s = 2.45 m in make faults) although the payload followed the
+    braked reference within mm."""
     from cable_transport_tools.runlog import load_run
 
     run = load_run(path)
