@@ -23,6 +23,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.exceptions import NameValidationException, ParameterException
 from cable_transport_ros.cli import USE_SIM_TIME, ParamDoc, answer_help
 from cable_transport_ros.executor import LeanExecutor
+from cable_transport_ros.publishers import publisher_check
 from cable_transport_ros.qos import LOCKSTEP_QUEUE_DEPTH, QUEUE_DEPTH_DESCRIPTION, QUEUE_DEPTH_RANGE
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -359,6 +360,7 @@ class NodeHealth:
         self.node = node
         self.single_publisher: list[str] = []  # topics that must have one publisher (watch_publishers)
         self._crowded: list[str] = []
+        self._doubled: list[str] = []
         self.counters = Counters()
         self._throttle_s = throttle_s
         self._last_log: dict[str, float] = {}
@@ -385,8 +387,11 @@ class NodeHealth:
         self.counters.extra.setdefault('extra_publishers', 0)
 
     def _check_publishers(self) -> None:
-        self._crowded = [f'{t} ({n})' for t in self.single_publisher
-                         if (n := self.node.count_publishers(t)) > 1]
+        self._crowded, self._doubled = publisher_check(self.node, self.single_publisher)
+        if self._doubled:
+            self.log_throttled('doubled', 'two publishers of one node name on ' + ', '.join(self._doubled)
+                               + ": a restarted node (the dead one's discovery lease has not run out) "
+                               'or another node using its name')
         if self._crowded:
             self.counters.extra['extra_publishers'] += 1
             self.log_throttled('publishers', 'more than one publisher on ' + ', '.join(self._crowded)
@@ -417,6 +422,8 @@ class NodeHealth:
         level, message = self._status_fn() if self._status_fn else (DiagnosticStatus.OK, 'ok')
         if self._crowded:
             level, message = DiagnosticStatus.ERROR, 'more than one publisher on ' + ', '.join(self._crowded)
+        elif self._doubled and level == DiagnosticStatus.OK:
+            level, message = DiagnosticStatus.WARN, 'one node name publishes twice on ' + ', '.join(self._doubled)
         st = DiagnosticStatus(level=level, name=self.node.get_fully_qualified_name(),
                               message=message, hardware_id='cable_transport')
         st.values = [KeyValue(key=k, value=str(v)) for k, v in self.values().items()]

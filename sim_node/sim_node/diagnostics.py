@@ -8,6 +8,8 @@ from typing import Any, Mapping, Sequence
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from cable_transport_ros.publishers import publisher_check
+
 from . import conversions as conv
 
 STATUS_NAME = 'sim_node: simulator'
@@ -88,7 +90,8 @@ def publish_sim_diagnostics(node: Any, final: bool = False) -> None:
     values['stopped_by'] = node.stopped_by
     # a second publisher on a command topic cannot be told apart (no DDS Security in the
     # PyPI wheels: README "Security"); it is an ERROR and counted while it lasts
-    crowded = [f'{t} ({n})' for t in node.startup_check.command_topics if (n := node.count_publishers(t)) > 1]
+    crowded, doubled = publisher_check(node, node.startup_check.command_topics)
+    values['doubled_publishers'] = ', '.join(doubled)  # a restarted controller's ghost, mostly
     node.extra_publishers += int(bool(crowded))
     values['extra_publishers'] = node.extra_publishers
     node.pubs.diag.publish(build_diagnostics(conv.stamp_from_seconds(node.state.t), values,
