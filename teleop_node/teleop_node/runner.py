@@ -6,7 +6,8 @@ from __future__ import annotations
 from typing import Callable, Optional
 
 import rclpy
-from cable_transport_ros.config_errors import EXIT_CONFIG, config_errors, init_or_report, report
+from cable_transport_ros.config_errors import (EXIT_CONFIG, config_errors, init_or_report, report,
+                                               undeclared_message, undeclared_overrides)
 from cable_transport_ros.executor import LeanExecutor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
@@ -22,6 +23,11 @@ def run(factory: Callable[[], Node], prog: str, args: Optional[list[str]] = None
     try:
         try:
             node = factory()
+            # an override the node does not declare (rclpy drops it silently): one line, exit 2
+            # (teleop_node checks in its own declarations too; joy_player, plan_follower here)
+            errors = undeclared_overrides([node])
+            if errors:
+                raise ConfigError(*undeclared_message(errors))
         except config_errors() as exc:
             report(prog, exc)
             return EXIT_CONFIG

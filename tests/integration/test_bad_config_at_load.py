@@ -54,6 +54,7 @@ def test_ct_demo_bad_plan_entry_is_one_line_before_planning(tmp_path: Path) -> N
      "watchdog_timout_s", "watchdog_timeout_s"),
     ("uav_controller", ["--params-file", str(CFG / "controllers.yaml"), "-p", "uv_id:=1"], "uv_id", "uav_id"),
     ("controller_container", ["-p", "solvr:=fast"], "solvr", "solver"),
+    ("joy_player", ["-p", f"script:={CFG / 'pilot_session.yaml'}", "-p", "rte_hz:=20.0"], "rte_hz", "rate_hz"),
 ])
 def test_node_refuses_a_misspelled_parameter(exe: str, args: list[str], typo: str, meant: str) -> None:
     p = subprocess.run([str(BIN / exe), "--ros-args", *args], env=ros_env(), capture_output=True, text=True,
