@@ -83,7 +83,7 @@ class StartupCheck:
         if self.lockstep:
             out += [f'a {t} publisher' for t in self.command_topics if n.count_publishers(t) == 0]
         if not out and self.unsettled_s() > 0.0:
-            out.append(f'the graph to settle (it changed {self._now - self._changed_at:.2f} s ago; '
+            out.append(f'a settled graph (it changed {self._now - self._changed_at:.2f} s ago; '
                        f'tick 0 waits until nothing changed for {STARTUP_SETTLE_S:g} s)')
         return out
 
