@@ -4,8 +4,8 @@ The summary is computed from the MCAP alone (read back with ``mcap-ros2-support`
 
 - position / orientation error: TRUE payload pose (``/sim/state_true``) against the payload
   reference (``/payload/reference``) as the task-space controller holds it (:func:`reference_at`:
-  extrapolated to the state's stamp to second order, braked to rest once older than the run's
-  ``reference_timeout_s``); orientation error = angle of ``R_d R^T`` [deg];
+  extrapolated to the state's stamp to second order, braked to rest once older than 0.1 s);
+  orientation error = angle of ``R_d R^T`` [deg];
 - anchor error: TRUE UAV position at tick k against ``/uav{i}/anchor_reference`` of tick k;
 - tensions: desired (distributed) and the pseudoinverse baseline from ``/tensions``, and the
   simulated ones (``/sim/state_true``: the force each cable delivered over the tick); slack /
@@ -66,14 +66,14 @@ def reference_timeout_s(run: RunLog) -> float:
 
 def reference_at(run: RunLog, t: Array, timeout_s: float | None = None) -> tuple[Array, Array, Array]:
     """Reference position (K,3), rotation (K,3,3) and validity (K,) at times t, as the
-    controllers hold it (controller_node.common.ReferenceTracker): the newest accepted
-    reference extrapolated to second order while at most ``timeout_s`` old (default: the
-    run's, :func:`reference_timeout_s`; 0 = for ever); older, extrapolated to its stamp +
-    timeout, then braked to rest and held (controller_node.conversions.braking_reference).
+    controllers hold it (controller_node.conversions.held_reference, as ReferenceTracker): the
+    newest accepted reference extrapolated to second order for up to REFERENCE_COAST_S (or
+    ``timeout_s``, default: the run's, :func:`reference_timeout_s`; 0 = for ever), then braked
+    to rest and held.
     Extrapolating a stale reference for ever made a run whose teleop node died report metres
     of error while the payload followed the braked reference within millimetres."""
     from cable_transport.control.task_space import PayloadReference
-    from controller_node.conversions import braking_reference, extrapolate_reference
+    from controller_node.conversions import held_reference
 
     timeout = reference_timeout_s(run) if timeout_s is None else float(timeout_s)
     K = len(t)
@@ -90,11 +90,7 @@ def reference_at(run: RunLog, t: Array, timeout_s: float | None = None) -> tuple
         v, a = run.ref_v[j], run.ref_a[j]
         ref = PayloadReference(p_W=run.ref_p[j], R_WL=quat_to_rot(run.ref_q[j]), v_W=v[:3], omega_W=v[3:],
                                a_W=a[:3], omegadot_W=a[3:])
-        age = float(t[k] - run.ref_t[j])
-        if timeout <= 0.0 or age <= timeout:
-            ref = extrapolate_reference(ref, age)
-        else:
-            ref = braking_reference(extrapolate_reference(ref, timeout), age - timeout)
+        ref = held_reference(ref, float(t[k] - run.ref_t[j]), timeout)
         p[k], R[k], ok[k] = ref.p_W, ref.R_WL, True
     return p, R, ok
 

@@ -20,8 +20,9 @@ The applied alpha follows the commanded one at most ``alpha_rate_max`` [rad/s^2]
 its derivative fed into (29)'s second derivative), so a shrink/bloom button press moves the
 anchors with continuous velocity instead of a velocity step; it is 0 outside SHRINK_BLOOM.
 Mode/alpha: parameters ``internal_motion_mode``/``alpha`` and the latched /internal_motion
-topic; the latest change wins. Stale reference (older than ``reference_timeout_s``):
-extrapolated to its stamp + timeout, then braked to rest and held; none yet (a start, or a
+topic; the latest change wins. A late reference is extrapolated for up to 0.1 s
+(conversions.REFERENCE_COAST_S), then braked to rest and held; older than
+``reference_timeout_s`` it counts as stale; none yet (a start, or a
 restart mid-run): the first measured payload pose moving with its measured twist, then braked
 the same way (``initial_formation:=team``: the team's initial pose at rest).
 """
@@ -249,8 +250,8 @@ class AnchorReferenceNode(Node):
     def _status(self) -> tuple[int, str]:
         if self.formation is None:
             return DiagnosticStatus.WARN, 'waiting for the first state (initial formation)'
-        if self._refs.held is not None:
-            return DiagnosticStatus.WARN, 'payload reference stale: holding last pose'
+        if self._refs.ref is not None and self._refs.stale_now:
+            return DiagnosticStatus.WARN, 'payload reference stale: braked to rest'
         return DiagnosticStatus.OK, f'mode {self.mode.name.lower()}, alpha {self.alpha:g} (command {self.alpha_cmd:g})'
 
 

@@ -280,38 +280,36 @@ class StampWatchdog:
 class ReferenceTracker:
     """Latest payload reference and its use at a state's stamp (task space, anchor reference).
 
-    ``at(t, fallback)``: fresh (age <= ``timeout_s``, or timeout 0) -> the reference
-    extrapolated to t (second order). Stale -> the reference extrapolated to the moment it
-    went stale (stamp + timeout), then braked to rest at constant deceleration
-    (conversions.braking_reference) and held, until a new reference arrives; before any
-    reference, ``fallback`` (e.g. the first measured pose). Returns ``(reference or None, stale)``.
+    ``at(t, fallback)``: the newest reference as conversions.held_reference has it at t:
+    extrapolated (second order) for up to REFERENCE_COAST_S, then braked to rest at constant
+    deceleration and held, until a new reference arrives; stale (counted by the nodes) once
+    older than ``timeout_s`` (0: never stale, extrapolated for ever); before any reference,
+    ``fallback`` (e.g. the first measured pose). Returns ``(reference or None, stale)``.
     """
 
     def __init__(self, timeout_s: float) -> None:
         self.watchdog = StampWatchdog(timeout_s)
         self.ref: Any = None
-        self.held: Any = None
+        self.stale_now = False  # the last at() found the reference stale
 
     def update(self, ref: Any, stamp: float) -> bool:
         """Use ``ref`` stamped ``stamp`` [s]; False (nothing changes) if it is older than the
         reference in use (a reordered or replayed message must not move the pilot back)."""
         if self.watchdog.last is not None and stamp < self.watchdog.last:
             return False
-        self.ref, self.held = ref, None
+        self.ref = ref
         self.watchdog.feed(stamp)
         return True
 
     def at(self, t: float, fallback: Any = None) -> tuple[Any, bool]:
-        from .conversions import braking_reference, extrapolate_reference
+        from .conversions import held_reference
 
         wd = self.watchdog
-        if self.ref is not None and not wd.stale(t):
-            return extrapolate_reference(self.ref, t - wd.last), False
-        if self.held is None:
-            if self.ref is None:
-                return fallback, True
-            self.held = extrapolate_reference(self.ref, wd.timeout_s)  # where it went stale
-        return braking_reference(self.held, t - (wd.last + wd.timeout_s)), True
+        if self.ref is None:
+            self.stale_now = True
+            return fallback, True
+        self.stale_now = wd.stale(t)
+        return held_reference(self.ref, t - wd.last, wd.timeout_s), self.stale_now
 
 
 class WallWatchdog:

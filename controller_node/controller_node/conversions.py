@@ -328,6 +328,28 @@ def braking_reference(ref: PayloadReference, tau: float, a_lin: float = STALE_BR
                             v_W=v, omega_W=w, a_W=a, omegadot_W=dw)
 
 
+# [s, sim] how long a reference is extrapolated at its own rates before it is braked (5 periods
+# of the 50 Hz teleop): the extrapolation holds the last velocity and acceleration, and a teleop
+# node short of CPU (gaps of 0.2-0.3 s in the fault suite) or stopped at the tilt limit had the
+# controllers fly on at full rate for the whole reference_timeout_s (0.5 s), past the limit and
+# into slack cables. Braking from 0.1 s on costs 2.5 mm against a pilot who did hold 0.3 m/s
+# through a 0.2 s gap.
+REFERENCE_COAST_S = 0.1
+
+
+def held_reference(ref: PayloadReference, age: float, timeout_s: float,
+                   coast_s: float = REFERENCE_COAST_S) -> PayloadReference:
+    """The reference the controllers use ``age`` [s] after ``ref``'s stamp: extrapolated (second
+    order) for up to ``min(coast_s, timeout_s)``, then braked to rest and held
+    (:func:`braking_reference`); ``timeout_s`` <= 0 (never stale): extrapolated for ever."""
+    if timeout_s <= 0.0:
+        return extrapolate_reference(ref, age)
+    h = min(coast_s, timeout_s)
+    if age <= h:
+        return extrapolate_reference(ref, age)
+    return braking_reference(extrapolate_reference(ref, h), age - h)
+
+
 def hold_reference(ref: PayloadReference) -> PayloadReference:
     """The same pose with zero twist and acceleration (stale reference: hold the last pose)."""
     z = np.zeros(3)

@@ -4,9 +4,9 @@ Paper 1, eq. (23) (core: cable_transport.control.task_space.task_space_wrench). 
 reference is extrapolated (second order) to the state's stamp. The command also carries the
 measured payload orientation and cable directions, the geometry J_R of the tension
 distributor, so that node needs no /sim/state of its own. Stale behaviour:
-- reference older than ``reference_timeout_s`` (sim time, state stamp - reference stamp):
-  the reference extrapolated to its stamp + timeout, then braked to rest (0.5 m/s^2,
-  0.5 rad/s^2) and held; counted in ``reference_stale_ticks``;
+- a late reference (sim time, state stamp - reference stamp): extrapolated for up to 0.1 s
+  (conversions.REFERENCE_COAST_S), then braked to rest (0.5 m/s^2, 0.5 rad/s^2) and held;
+  older than ``reference_timeout_s``: counted in ``reference_stale_ticks``;
 - none received yet (a start, or a restart mid-run: /sim/state comes first): the first
   measured pose moving with the measured twist, as if it were a reference stamped then
   (conversions.reference_before_first), so a restarted controller does not pull a moving
@@ -138,8 +138,8 @@ class TaskSpaceControllerNode(Node):
     def _status(self) -> tuple[int, str]:
         if self._state_wd.timed_out:
             return DiagnosticStatus.WARN, 'no /sim/state'
-        if self._refs.held is not None:
-            return DiagnosticStatus.WARN, 'payload reference stale: holding last pose'
+        if self._refs.ref is not None and self._refs.stale_now:
+            return DiagnosticStatus.WARN, 'payload reference stale: braked to rest'
         return DiagnosticStatus.OK, 'ok'
 
 

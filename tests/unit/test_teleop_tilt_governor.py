@@ -76,11 +76,9 @@ def _ref(st: tf.FilterState) -> PayloadReference:
 
 def _consumer(ref: PayloadReference, stamp: float, t: float) -> PayloadReference:
     """controller_node ReferenceTracker.at: extrapolated (second order) while fresh, braked after."""
-    from controller_node.conversions import braking_reference, extrapolate_reference
+    from controller_node.conversions import held_reference
 
-    if t - stamp <= TIMEOUT:
-        return extrapolate_reference(ref, t - stamp)
-    return braking_reference(extrapolate_reference(ref, TIMEOUT), t - stamp - TIMEOUT)
+    return held_reference(ref, t - stamp, TIMEOUT)
 
 
 def timed_loop(monkeypatch, rate: float = FULL_STICK, seconds: float = 11.0):
