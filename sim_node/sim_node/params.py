@@ -40,8 +40,8 @@ PARAMS: list[tuple[str, Any, str, tuple[float, float] | None, bool]] = [
      (0.0, 1e7), False),
     ('lockstep_timeout_s', 0.5, 'Lockstep: advance with the last commands after this wall '
      'time [s] without all commands of the tick (counted)', (1e-3, 600.0), False),
-    ('command_timeout_s', 0.1, 'A UAV without a new command for this sim time [s] holds its '
-     'position (its failsafe: the outer loop on the point where the commands stopped)',
+    ('command_timeout_s', 0.1, 'A UAV without a new command for this sim time [s] brakes to '
+     'rest at 0.5 m/s^2 and holds the point reached (its failsafe)',
      (0.0, 600.0), False),
     ('hold', False, 'Lockstep: while true no tick advances (no timeout is counted; the tick '
      'whose commands all arrived meanwhile advances on release). ct_demo holds the simulator '

@@ -16,6 +16,21 @@ from . import conversions as conv
 from .params import SimNodeConfig
 
 
+FAILSAFE_BRAKE_MPS2 = 0.5  # [m/s^2] a UAV without commands brakes at this (= a stale reference's)
+
+
+def _braked(a0: np.ndarray, v0: np.ndarray, tau: float, decel: float) -> tuple:
+    """Position, velocity, acceleration [m, m/s, m/s^2] ``tau`` [s] into a straight-line stop
+    from ``a0`` moving at ``v0``, decelerating at ``decel``; then at rest."""
+    speed = float(np.linalg.norm(v0))
+    if speed == 0.0:
+        return a0, np.zeros(3), np.zeros(3)
+    T = speed / decel
+    if tau >= T:
+        return a0 + v0 * (0.5 * T), np.zeros(3), np.zeros(3)
+    return a0 + v0 * (tau - 0.5 * tau * tau / T), v0 * (1.0 - tau / T), -v0 / T
+
+
 class Physics:
     def __init__(self, c: SimNodeConfig) -> None:
         self.c = c
@@ -30,7 +45,7 @@ class Physics:
         self.tension = np.zeros(m) if self.state.tension is None else np.array(self.state.tension)
         self.taut, self.residual = np.array(self.state.taut, dtype=bool), np.zeros(m)
         self.slack_events = self.taut_events = 0
-        self._hold: dict[int, np.ndarray] = {}  # UAV -> position [m, world] its failsafe holds
+        self._hold: dict[int, tuple] = {}  # UAV -> (t [s], a_W, v_W) where its commands stopped
         # Load the compiled physics kernel now (numba's on-disk cache: ~1 s the first time),
         # not inside the first ticks: in real-time mode that stall counted as missed ticks.
         # Twice: advance returns read-only arrays, another specialisation of the kernel (57 ms
@@ -54,24 +69,30 @@ class Physics:
 
     def failsafe_row(self, i: int) -> conv.UavRow:
         """The command of UAV ``i`` while it gets none (after ``command_timeout_s``): its
-        autopilot holds the position where the commands stopped, the outer loop (27) of the
-        core with zero velocity and acceleration, and the cable force it measures now (the
-        tick's tension along the cable's direction) as feed-forward, gated as in the
-        controllers. Before, the fallback was hover thrust at a level attitude: with a sloped
-        taut cable that is no equilibrium, the UAV drifted and the team sagged (a task-space
-        controller stopped for 11 s mid-transport: 73 slack events, 45 mm, no recovery)."""
+        autopilot brakes to rest from the velocity it had when the commands stopped, at
+        FAILSAFE_BRAKE_MPS2 along a straight line, and holds the point reached: the outer loop
+        (27) of the core on that setpoint, with the cable force it measures now (the tick's
+        tension along the cable's direction) as feed-forward, gated as in the controllers.
+        Every UAV of a moving team brakes alike, so the formation (and the payload) comes to
+        rest as with a stale payload reference. Before, the fallback was hover thrust at a
+        level attitude: with a sloped taut cable that is no equilibrium, the UAV drifted and
+        the team sagged (a task-space controller stopped for 11 s mid-transport: 73 slack
+        events, 45 mm, no recovery); holding the point where the commands stopped, without
+        braking, still left slack cables in 1 of 5 anchor-reference kills at 0.3 m/s."""
         s, team = self.state, self.c.team
-        hold = self._hold.setdefault(i, np.array(s.a_W[i], dtype=float))
+        if i not in self._hold:
+            self._hold[i] = (float(s.t), np.array(s.a_W[i], dtype=float), np.array(s.v_uav_W[i], dtype=float))
+        t0, a0, v0 = self._hold[i]
+        a_d, v_d, acc_d = _braked(a0, v0, float(s.t) - t0, FAILSAFE_BRAKE_MPS2)
         n_W, _ = cable_geometry(s.p_W, s.R_WL, team.payload.attachments_L, s.a_W)
         R = np.asarray(s.R_WB[i], dtype=float)
         t_i = max(float(self.tension[i]), 0.0)
-        z3 = np.zeros(3)
-        sp = AnchorSetpoint(a_W=hold, v_W=z3, acc_W=z3, n_W=n_W[i], tension=t_i,
+        sp = AnchorSetpoint(a_W=a_d, v_W=v_d, acc_W=acc_d, n_W=n_W[i], tension=t_i,
                             yaw=float(np.arctan2(R[1, 0], R[0, 0])), tension_measured=t_i)
         cmd = position_control(team.uavs[i], team.gains, UavState(s.a_W[i], s.v_uav_W[i], R, s.omega_B[i]),
                                sp, team.gravity)
         return conv.UavRow(mode=conv.MODE_ATTITUDE, thrust=float(cmd.thrust), R_d=np.asarray(cmd.R_d),
-                           omega_d_B=np.asarray(cmd.omega_d_B), torque_B=z3)
+                           omega_d_B=np.asarray(cmd.omega_d_B), torque_B=np.zeros(3))
 
     def release(self, i: int) -> None:
         """UAV ``i`` is commanded again: its failsafe lets go of the held position."""
