@@ -10,6 +10,11 @@ recording carry tick 0 (``--per-uav-topics`` records /uav*/anchor_reference and
 without tick 0).
 
     nice -n 19 .venv/bin/python bench/bench_startup.py --runs 20 [--out FILE.json]
+
+Issue 14, load 8-21 on the 2-core VM: before the fix 2 of 20 runs timed out at tick 0 (every
+UAV; the recording had no /task_space/command of tick 0), and in an interleaved A/B (40 runs
+of ``--runs 1``, even ones with PYTHONPATH on a copy of the old sim_node/startup.py and
+cable_transport_tools/demo.py) old 2/20 (no /anchor_references of tick 0), new 0/20.
 """
 
 from __future__ import annotations
