@@ -84,9 +84,10 @@ class SimNode(CommandInputs, Node):
             self.get_logger().info(f'fault: UAV {c.thrust_loss_uav} has no thrust in [{lo:g}, {hi:g}) s')
         if c.mode == 'lockstep':
             self.get_logger().info(
-                f'lockstep: tick 0 goes out once /sim/state has a subscriber and /uav0..{m - 1}'
-                f'/command have publishers, at most {self._param("startup_timeout_s"):g} s from '
-                'now; then every tick waits for the commands of all UAVs')
+                f'lockstep: tick 0 goes out once /sim/state has a subscriber, /uav0..{m - 1}'
+                f'/command have publishers and the graph has not changed for 1 s, at most '
+                f'{self._param("startup_timeout_s"):g} s from now; then every tick waits for the '
+                'commands of all UAVs')
 
     @property
     def state(self) -> Any:
