@@ -53,6 +53,7 @@ def _one(sc, rate: float, composed: bool, mode: str, seconds: float, domain: int
     ticks = max(1, int(s.get("ticks", 0)))
     out = {"rtf": s["rtf"], "latency_ms": s["latency_ms"], "processes": s["processes"],
            "sim_seconds": s["sim_seconds"], "max_pos_err_m": s["max_pos_err_m"],
+           "max_rot_err_deg": s.get("max_rot_err_deg"),
            "max_anchor_err_m": s["max_anchor_err_m"],
            "scheduling": sorted(set(s.get("scheduling", {}).values()))}
     if mode == "realtime":
