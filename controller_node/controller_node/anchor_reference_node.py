@@ -57,6 +57,9 @@ from .common import (QOS_CONTROL, QOS_LATCHED, TOPIC_ANCHOR_ARRAY,
 MAX_DT = 0.1  # [s] longest integration step of the formation (a gap in ticks is not integrated blindly)
 
 
+ALPHA_MIN, ALPHA_MAX = next(s.range for s in anchor_settable_specs() if s.name == 'alpha')  # [rad/s]
+
+
 class AnchorReferenceNode(Node):
     """Anchor references from the desired payload motion and the formation (module docstring)."""
 
@@ -116,8 +119,13 @@ class AnchorReferenceNode(Node):
             self._refs.watchdog.timeout_s = changed['reference_timeout_s']
 
     def _on_internal_motion(self, msg: InternalMotion) -> None:
-        if not cv.is_finite_msg(msg) or msg.mode not in [m.value for m in InternalMotionMode]:
-            self.health.reject('nonfinite' if not cv.is_finite_msg(msg) else 'invalid', TOPIC_INTERNAL_MOTION)
+        if not cv.is_finite_msg(msg):
+            self.health.reject('nonfinite', TOPIC_INTERNAL_MOTION)
+            return
+        if msg.mode not in [m.value for m in InternalMotionMode] or not ALPHA_MIN <= msg.alpha <= ALPHA_MAX:
+            # an alpha beyond the parameter's range rejects the whole message: its mode must not
+            # take over either (alpha 1e9 with mode 0 reset the pilot's selection every tick)
+            self.health.reject('invalid', f'{TOPIC_INTERNAL_MOTION} (mode {msg.mode}, alpha {msg.alpha:g})')
             return
         self.mode, self.alpha_cmd = InternalMotionMode(msg.mode), float(msg.alpha)
 

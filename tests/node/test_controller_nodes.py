@@ -268,6 +268,11 @@ def test_anchor_reference_at_current_anchors(h: Harness):
     assert h.until(lambda: node.health.counters.rejected_invalid == 1)
     pim.publish(fast_class(InternalMotion)(header=header(0.1), mode=InternalMotion.FIXED_WORLD, alpha=0.0))
     assert h.until(lambda: node.mode == InternalMotion.FIXED_WORLD)
+    # an alpha beyond the parameter's range is refused whole: its mode must not take over either
+    # (the fault suite's alpha = 1e9 with mode 0 reset the pilot's selection every tick)
+    pim.publish(fast_class(InternalMotion)(header=header(0.1), mode=InternalMotion.RIGID_WITH_PAYLOAD, alpha=1e9))
+    assert h.until(lambda: node.health.counters.rejected_invalid == 2)
+    assert node.mode == InternalMotion.FIXED_WORLD and node.alpha_cmd == 0.0
 
 
 def _anchor_ref(i: int, tick: int, t: float) -> AnchorReference:
