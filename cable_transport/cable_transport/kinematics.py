@@ -50,6 +50,22 @@ _E3 = np.array([0.0, 0.0, 1.0])
 # ---------------------------------------------------------------------------------------------
 # geometry of the cables, eqs. (1)-(3), (12), (13)
 # ---------------------------------------------------------------------------------------------
+def brake_to_rest(v0: Array, tau: float, decel: float) -> tuple[Array, Array, Array]:
+    """A straight-line stop from velocity ``v0`` (3,) at constant deceleration ``decel`` (> 0):
+    ``(displacement, velocity, acceleration)`` ``tau`` [s] into it, at rest (and held) once
+    ``|v0| / decel`` has passed. Works for a rotation vector and angular velocity alike (the
+    stale payload reference, sim_node's failsafe of a UAV without commands)."""
+    v0 = np.asarray(v0, dtype=float)
+    speed = float(np.linalg.norm(v0))
+    if speed == 0.0:
+        return np.zeros(3), np.zeros(3), np.zeros(3)
+    T = speed / decel
+    tau = max(0.0, float(tau))
+    if tau >= T:
+        return v0 * (0.5 * T), np.zeros(3), np.zeros(3)
+    return v0 * (tau - 0.5 * tau * tau / T), v0 * (1.0 - tau / T), -v0 / T
+
+
 def attachment_vectors_W(R_WL: Array, b_L: Array) -> Array:
     """``^W b_i = R_WL ^L b_i`` for all cables: b_L (m, 3) -> b_W (m, 3) [m]."""
     return np.asarray(b_L) @ np.asarray(R_WL).T

@@ -21,7 +21,7 @@ import numpy as np
 from cable_transport.control.task_space import PayloadReference, PayloadStateEstimate, TaskSpaceOutput
 from cable_transport.control.uav import AnchorSetpoint, ThrustAttitude, UavState
 from cable_transport.geometry import quat_to_rot, rot_to_quat, so3_exp
-from cable_transport.kinematics import cable_geometry
+from cable_transport.kinematics import brake_to_rest, cable_geometry
 from cable_transport.model import Team
 import builtin_interfaces.msg as _builtin
 import cable_transport_msgs.msg as _ct
@@ -311,19 +311,8 @@ def braking_reference(ref: PayloadReference, tau: float, a_lin: float = STALE_BR
     """``ref`` (the reference where it went stale) ``tau`` [s] later, braked to rest at constant
     deceleration along its velocity and angular velocity (``a_lin`` [m/s^2], ``a_ang``
     [rad/s^2]), then held: the pose reached with zero twist and acceleration."""
-    tau = max(0.0, float(tau))
-
-    def brake(v0: Array, decel: float) -> tuple[Array, Array, Array]:
-        speed = float(np.linalg.norm(v0))
-        if speed == 0.0:
-            return np.zeros(3), np.zeros(3), np.zeros(3)
-        T = speed / decel
-        if tau >= T:
-            return v0 * (0.5 * T), np.zeros(3), np.zeros(3)
-        return v0 * (tau - 0.5 * tau * tau / T), v0 * (1.0 - tau / T), -v0 / T
-
-    dp, v, a = brake(np.asarray(ref.v_W, dtype=float), a_lin)
-    dth, w, dw = brake(np.asarray(ref.omega_W, dtype=float), a_ang)
+    dp, v, a = brake_to_rest(ref.v_W, tau, a_lin)
+    dth, w, dw = brake_to_rest(ref.omega_W, tau, a_ang)
     return PayloadReference(p_W=np.asarray(ref.p_W, dtype=float) + dp, R_WL=so3_exp(dth) @ ref.R_WL,
                             v_W=v, omega_W=w, a_W=a, omegadot_W=dw)
 

@@ -9,7 +9,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from cable_transport.control.uav import AnchorSetpoint, UavState, position_control
-from cable_transport.kinematics import cable_geometry
+from cable_transport.kinematics import brake_to_rest, cable_geometry
 from cable_transport.sim import advance, hover_inputs, initial_state, measure
 
 from . import conversions as conv
@@ -17,18 +17,6 @@ from .params import SimNodeConfig
 
 
 FAILSAFE_BRAKE_MPS2 = 0.5  # [m/s^2] a UAV without commands brakes at this (= a stale reference's)
-
-
-def _braked(a0: np.ndarray, v0: np.ndarray, tau: float, decel: float) -> tuple:
-    """Position, velocity, acceleration [m, m/s, m/s^2] ``tau`` [s] into a straight-line stop
-    from ``a0`` moving at ``v0``, decelerating at ``decel``; then at rest."""
-    speed = float(np.linalg.norm(v0))
-    if speed == 0.0:
-        return a0, np.zeros(3), np.zeros(3)
-    T = speed / decel
-    if tau >= T:
-        return a0 + v0 * (0.5 * T), np.zeros(3), np.zeros(3)
-    return a0 + v0 * (tau - 0.5 * tau * tau / T), v0 * (1.0 - tau / T), -v0 / T
 
 
 class Physics:
@@ -83,7 +71,8 @@ class Physics:
         if i not in self._hold:
             self._hold[i] = (float(s.t), np.array(s.a_W[i], dtype=float), np.array(s.v_uav_W[i], dtype=float))
         t0, a0, v0 = self._hold[i]
-        a_d, v_d, acc_d = _braked(a0, v0, float(s.t) - t0, FAILSAFE_BRAKE_MPS2)
+        dp, v_d, acc_d = brake_to_rest(v0, float(s.t) - t0, FAILSAFE_BRAKE_MPS2)
+        a_d = a0 + dp
         n_W, _ = cable_geometry(s.p_W, s.R_WL, team.payload.attachments_L, s.a_W)
         R = np.asarray(s.R_WB[i], dtype=float)
         t_i = max(float(self.tension[i]), 0.0)

@@ -12,7 +12,14 @@ pytest.importorskip('rclpy')  # sim_node's package imports its message types
 from cable_transport import sim  # noqa: E402
 from cable_transport.model import default_team  # noqa: E402
 from sim_node.params import SimNodeConfig  # noqa: E402
-from sim_node.physics import FAILSAFE_BRAKE_MPS2, Physics, _braked  # noqa: E402
+from cable_transport.kinematics import brake_to_rest  # noqa: E402
+from sim_node.physics import FAILSAFE_BRAKE_MPS2, Physics  # noqa: E402
+
+
+def _braked(a0, v0, tau, decel):
+    """Position, velocity, acceleration of the failsafe's stop from a0 (as failsafe_row uses it)."""
+    dp, v, a = brake_to_rest(v0, tau, decel)
+    return a0 + dp, v, a
 
 
 def test_braked_profile_stops_at_the_braking_distance() -> None:
