@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -199,13 +200,27 @@ def raise_priority(pid: int, nice: int = -10) -> str:
         return ""
     given = f"nice:{nice}"
     try:
-        if os.getsid(pid) == pid:
+        if os.getsid(pid) == pid and autogroup_nice(pid) is not None:
             with open(f"/proc/{pid}/autogroup", "w") as f:
                 f.write(str(nice))
-            given += f",autogroup:{nice}"
+            if autogroup_nice(pid) == nice:
+                given += f",autogroup:{nice}"
     except (PermissionError, ProcessLookupError, OSError):
         pass  # no autogroups in this kernel, or not permitted: the threads' niceness stands
     return given
+
+
+def autogroup_nice(pid: int) -> int | None:
+    """The niceness of the autogroup ``pid``'s session is in, or None when it is in none:
+    no such process, a kernel without autogroups, or the boot-time default group (the file
+    is then empty, as it was on the CI machine, whose test process had never left it)."""
+    try:
+        with open(f"/proc/{pid}/autogroup") as f:
+            text = f.read()     # "/autogroup-123 nice 0", or "" outside any autogroup
+    except OSError:
+        return None
+    m = re.fullmatch(r"\s*/autogroup-\d+\s+nice\s+(-?\d+)\s*", text)
+    return int(m.group(1)) if m else None
 
 
 def clean_shared_memory(env: Mapping[str, str] | None = None) -> None:

@@ -3,11 +3,16 @@ and that is what the kernel then has for every thread of the child, later ones i
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import time
+from pathlib import Path
+from typing import Any
 
-from cable_transport_tools.procs import raise_priority
+import pytest
+
+from cable_transport_tools.procs import autogroup_nice, raise_priority
 
 # a child that starts a second thread after it has been given its niceness, then sleeps
 CHILD = """
@@ -21,6 +26,57 @@ time.sleep(30)
 
 def _threads(pid: int) -> list[int]:
     return [int(t) for t in os.listdir(f'/proc/{pid}/task')]
+
+
+def test_raise_priority_reaches_every_thread() -> None:
+    p = subprocess.Popen([sys.executable, '-c', CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        given = raise_priority(p.pid, nice=-4)
+        p.stdin.write('\n')
+        p.stdin.flush()
+        assert p.stdout.readline().strip() == 'started'
+        deadline = time.monotonic() + 5
+        while len(_threads(p.pid)) < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        tids = _threads(p.pid)
+        assert len(tids) >= 2
+        assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in tids)
+        if given == 'nice:-4':
+            assert all(os.getpriority(os.PRIO_PROCESS, t) == -4 for t in tids)
+        else:  # not permitted: nothing changed
+            assert given == ''
+            assert all(os.getpriority(os.PRIO_PROCESS, t) == 0 for t in tids)
+        if os.geteuid() == 0:
+            assert given == 'nice:-4'
+    finally:
+        p.kill()
+        p.wait(5)
+
+
+def _autogroup_nice(pid: int) -> int | None:
+    return autogroup_nice(pid)
+
+
+def test_autogroup_nice_reads_the_file_and_its_empty_form(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A process in the boot-time default group (CI's test process was) reads an empty
+    /proc/<pid>/autogroup: that is "in no autogroup", not an error (it was an IndexError)."""
+    import builtins
+    real_open = builtins.open
+    texts = {'1': '/autogroup-123 nice -4\n', '2': '', '3': 'garbage'}
+
+    def fake_open(path: Any, *args: Any, **kw: Any) -> Any:
+        m = re.fullmatch(r'/proc/(\d+)/autogroup', str(path))
+        if m and m.group(1) in texts:
+            f = tmp_path / m.group(1)
+            f.write_text(texts[m.group(1)])
+            return real_open(f, *args, **kw)
+        return real_open(path, *args, **kw)
+
+    monkeypatch.setattr(builtins, 'open', fake_open)
+    assert autogroup_nice(1) == -4
+    assert autogroup_nice(2) is None
+    assert autogroup_nice(3) is None
+    assert autogroup_nice(2 ** 30) is None
 
 
 def test_raise_priority_reaches_every_thread() -> None:
