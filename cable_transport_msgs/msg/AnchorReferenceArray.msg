@@ -6,3 +6,6 @@ std_msgs/Header header
 uint64 tick
 # one entry per UAV, index = uav_id [m, m/s, m/s^2, N; world]
 AnchorReference[] anchors
+# stamp of the /payload/reference these references followed; 0 before the first one (see
+# TaskSpaceCommand.reference_stamp)
+builtin_interfaces/Time reference_stamp

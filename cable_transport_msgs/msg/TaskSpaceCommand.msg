@@ -17,3 +17,7 @@ float64[6] twist_error
 geometry_msgs/Quaternion payload_orientation
 # measured cable directions, 3m stacked unit vectors n_i from attachment to UAV [-, world]
 float64[] cable_direction
+# stamp of the /payload/reference the wrench followed (held to `header.stamp` as the
+# controllers hold a late reference); 0 before the first one (the controller then holds the
+# payload where it was measured). ct_regress feeds a replay exactly the references used.
+builtin_interfaces/Time reference_stamp

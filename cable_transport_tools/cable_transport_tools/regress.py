@@ -14,10 +14,16 @@ Exit status: 0 every compared command within tolerance, 1 some differ (the repor
 where), 2 bad input or the controllers did not answer. For lockstep recordings: in a
 real-time run the commands depend on timing (the report says so).
 
-Tolerance: the replayed controllers see each state with the references that had reached the
-recorder before it; in the run, a reference stamped t_k could arrive at the controller
-before or after state k, which (extrapolated to t_k either way) changes a command by far
-less than the defaults: 1e-3 N of thrust and 1e-3 deg of attitude setpoint.
+References: each controller that follows ``/payload/reference`` (the task-space controller
+and the anchor-reference node) gets, before state k, exactly the references it had followed at
+tick k in the run, as its recorded output says (``reference_stamp`` of ``/task_space/command``
+and ``/anchor_references``; stamp 0 = none yet): in a run a reference can reach the recorder
+before a state and a controller after it, or one controller before the other. Each gets them
+on a topic of its own (remapped in the replayed container). Recordings made before that field
+existed are fed in the recorder's order. ``/internal_motion`` is fed in the recorder's order.
+
+Tolerance: 1e-3 N of thrust and 1e-3 deg of attitude setpoint (a replay of an unchanged
+graph measured 0 N and 0 deg).
 """
 from __future__ import annotations
 
@@ -40,6 +46,14 @@ CONTROLLER_EXES = ('task_space_controller', 'tension_distributor', 'anchor_refer
                    'uav_controller', 'controller_container')
 CONNECT_TIMEOUT_S = 90.0   # [s, wall] container start-up (the distributor warms its solver up)
 ANSWER_TIMEOUT_S = 2.0     # [s, wall] per tick
+# the nodes that follow /payload/reference, with the recorded topic that says which one they followed
+REFERENCE_CONSUMERS = {'task_space_controller': '/task_space/command',
+                       'anchor_reference': '/anchor_references'}
+
+
+def _reference_topic(consumer: str) -> str:
+    """The replay's own reference topic for one consumer (remapped to it in the container)."""
+    return f'/ct_regress/{consumer}/payload_reference'
 
 
 @dataclass
@@ -57,6 +71,9 @@ class RegressReport:
     mode: str = ''
     overrides: dict[str, str] = field(default_factory=dict)
     first_tick: int = 0               # first replayed state
+    references_as_recorded: bool = False  # the recording names the reference each tick followed
+    reference_not_recorded: int = 0   # ticks whose followed reference is not in the recording
+    reference_mismatch: int = 0       # ticks the replayed controllers followed another reference
 
     @property
     def ok(self) -> bool:
@@ -75,6 +92,14 @@ class RegressReport:
             lines.append(f'the replay starts at tick {self.first_tick}: where the recording (or its '
                          'anchor-reference node) starts; if the controllers ran before that, their '
                          'state then is unknown and the commands may differ for that reason')
+        if not self.references_as_recorded:
+            lines.append('the recording does not say which reference each tick followed (made before '
+                         'reference_stamp existed): references fed in the recorder\'s order')
+        if self.reference_not_recorded:
+            lines.append(f'{self.reference_not_recorded} ticks followed a reference the recorder did not get')
+        if self.reference_mismatch:
+            lines.append(f'{self.reference_mismatch} ticks: a replayed controller followed another reference '
+                         'than in the run (the replay\'s delivery order; its commands may differ for that reason)')
         if self.mode and self.mode != 'lockstep':
             lines.append(f'the recording is a {self.mode} run: its commands depended on timing')
         lines.append('REPRODUCED' if self.ok else
@@ -89,25 +114,43 @@ def _angle_deg(q1: Any, q2: Any) -> float:
     return math.degrees(2.0 * math.acos(min(1.0, dot / n))) if n > 0 else 180.0
 
 
-def _load(path: Path, duration_s: Optional[float]) -> tuple[list, list, dict]:
-    """(inputs in log order: (kind, data, tick or None), recorded applied commands by tick,
-    metadata)."""
-    from cable_transport_msgs.msg import AnchorReferenceArray, SystemState, UavCommandArray
+Input = tuple[str, bytes, Optional[int]]   # (kind, CDR, tick of a state or stamp [ns] of a reference)
+
+
+def _stamp_ns(stamp: Any) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def _load(path: Path, duration_s: Optional[float]) -> tuple[list[Input], dict, dict, dict[str, dict[int, int]]]:
+    """(inputs in log order, recorded applied commands by tick, metadata, per reference
+    consumer: tick -> stamp [ns] of the reference it followed (0: none), empty if not recorded)."""
+    from cable_transport_msgs.msg import (AnchorReferenceArray, PayloadReference, SystemState,
+                                          TaskSpaceCommand, UavCommandArray)
     from cable_transport_ros.cdr import codec_for
     from mcap.reader import make_reader
 
     state_dec, applied_dec = codec_for(SystemState).decode, codec_for(UavCommandArray).decode
+    ref_dec = codec_for(PayloadReference).decode
+    followed_dec = {'/task_space/command': codec_for(TaskSpaceCommand).decode,
+                    '/anchor_references': codec_for(AnchorReferenceArray).decode}
+    followed: dict[str, dict[int, int]] = {topic: {} for topic in followed_dec}
     first_anchor_tick: Optional[int] = None
-    inputs: list[tuple[str, bytes, Optional[int]]] = []
+    inputs: list[Input] = []
     applied: dict[int, Any] = {}
     t0 = None
     with open(path, 'rb') as f:
-        for _s, ch, msg in make_reader(f).iter_messages(
-                topics=['/sim/state', '/payload/reference', '/internal_motion',
-                        '/sim/applied_commands', '/anchor_references'], log_time_order=True):
-            if ch.topic == '/anchor_references':
-                if first_anchor_tick is None:   # tick in the bundle's header: after it
-                    first_anchor_tick = int(codec_for(AnchorReferenceArray).decode(msg.data).tick)
+        for schema, ch, msg in make_reader(f).iter_messages(
+                topics=['/sim/state', '/payload/reference', '/internal_motion', '/sim/applied_commands',
+                        '/anchor_references', '/task_space/command'], log_time_order=True):
+            if ch.topic in followed_dec:
+                if b'reference_stamp' not in schema.data:   # recorded before the field existed
+                    if ch.topic == '/anchor_references' and first_anchor_tick is None:
+                        first_anchor_tick = _old_bundle_tick(msg.data)
+                    continue
+                out = followed_dec[ch.topic](msg.data)
+                followed[ch.topic][int(out.tick)] = _stamp_ns(out.reference_stamp)
+                if ch.topic == '/anchor_references' and first_anchor_tick is None:
+                    first_anchor_tick = int(out.tick)   # tick in the bundle's header: after it
             elif ch.topic == '/sim/applied_commands':
                 a = applied_dec(msg.data)
                 applied[int(a.tick)] = a
@@ -118,6 +161,8 @@ def _load(path: Path, duration_s: Optional[float]) -> tuple[list, list, dict]:
                 if duration_s is not None and t - t0 > duration_s + 1e-9:
                     continue
                 inputs.append(('state', msg.data, int(s.tick)))
+            elif ch.topic == '/payload/reference':
+                inputs.append((ch.topic, msg.data, _stamp_ns(ref_dec(msg.data).header.stamp)))
             else:
                 inputs.append((ch.topic, msg.data, None))
     if first_anchor_tick:   # the recorded anchor-reference node's first tick was not 0:
@@ -127,7 +172,55 @@ def _load(path: Path, duration_s: Optional[float]) -> tuple[list, list, dict]:
         raise RecordingError(f'{path}: no /sim/state to replay')
     if not applied:
         raise RecordingError(f'{path}: no /sim/applied_commands to compare with')
-    return inputs, applied, read_metadata(path)
+    return inputs, applied, read_metadata(path), {c: followed[topic] for c, topic in REFERENCE_CONSUMERS.items()}
+
+
+def _old_bundle_tick(data: bytes) -> int:
+    """The tick of an AnchorReferenceArray recorded before reference_stamp existed: right after
+    the header, which is the same in both layouts (decoded up to it)."""
+    import struct
+    n = struct.unpack_from('<I', data, 12)[0]            # 4 encapsulation + 8 stamp, then frame_id
+    off = 16 + n
+    off += (-(off - 4)) % 8                               # uint64 aligned relative to the CDR body
+    return struct.unpack_from('<Q', data, off)[0]
+
+
+Step = tuple[str, bytes, Optional[int]]   # (publisher: 'state', '/internal_motion' or a consumer, CDR, tick)
+
+
+def feed_plan(inputs: Sequence[Input], followed: dict[str, dict[int, int]]) -> tuple[list[Step], int]:
+    """The replay's publications in order, and the number of ticks whose followed reference is
+    not in the recording. Before state k every consumer gets the references up to the one it
+    followed at tick k (none while it followed none; the older ones if the recorder missed
+    it); where the recording does not say (no output of that consumer for tick k), the
+    references the recorder had before state k."""
+    refs = [(stamp, data) for kind, data, stamp in inputs if kind == '/payload/reference']
+    sent = {c: 0 for c in followed}            # references already given to each consumer
+    seen = 0                                   # references recorded so far (log order)
+    steps: list[Step] = []
+    not_recorded = 0
+    for kind, data, key in inputs:
+        if kind == '/payload/reference':
+            seen += 1
+            continue
+        if kind != 'state':
+            steps.append((kind, data, None))
+            continue
+        for c, by_tick in followed.items():
+            used = by_tick.get(key) if by_tick else None
+            upto = seen if used is None else sent[c]
+            if used:                            # up to and including the one with that stamp
+                later = [j for j in range(sent[c], len(refs)) if refs[j][0] == used]
+                if later:
+                    upto = later[0] + 1
+                elif not any(refs[j][0] == used for j in range(sent[c])):
+                    not_recorded += 1   # the nearest: every older one
+                    upto = max([j + 1 for j in range(sent[c], len(refs)) if refs[j][0] < used], default=upto)
+            for j in range(sent[c], max(upto, sent[c])):
+                steps.append((c, refs[j][1], None))
+            sent[c] = max(upto, sent[c])
+        steps.append(('state', data, key))
+    return steps, not_recorded
 
 
 def _container_argv(meta: dict, overrides: dict[str, str]) -> list[str]:
@@ -141,8 +234,9 @@ def _container_argv(meta: dict, overrides: dict[str, str]) -> list[str]:
     team = re.search(r'team_config:=(\S+)', line or '')
     if team:
         params['team_config'] = team.group(1)
+    remaps = {f'{c}:/payload/reference': _reference_topic(c) for c in REFERENCE_CONSUMERS}
     argv = [executable('controller_container'),
-            *ros_args(params, [config_dir() / 'controllers.yaml'])]
+            *ros_args(params, [config_dir() / 'controllers.yaml'], remaps=remaps)]
     for k, v in overrides.items():
         argv += ['-p', f'{k}:={v}']
     return argv
@@ -158,7 +252,7 @@ def regress(path: str | os.PathLike[str], *, overrides: Optional[dict[str, str]]
         RecordingError: bad file, nothing to replay, or the controllers did not start.
     """
     import rclpy
-    from cable_transport_msgs.msg import UavCommand
+    from cable_transport_msgs.msg import AnchorReferenceArray, TaskSpaceCommand, UavCommand
     from cable_transport_ros.cdr import codec_for
     from controller_node.common import QOS_CONTROL, QOS_LATCHED
     from rclpy.context import Context
@@ -168,12 +262,14 @@ def regress(path: str | os.PathLike[str], *, overrides: Optional[dict[str, str]]
 
     p = check_recording(path)
     try:
-        inputs, applied, meta = _load(p, duration_s)
+        inputs, applied, meta, followed = _load(p, duration_s)
     except READ_ERRORS as err:
         raise damaged(p, err) from None
     overrides = dict(overrides or {})
     rep = RegressReport(tolerance={'thrust_N': thrust_tol_N, 'attitude_deg': attitude_tol_deg},
-                        mode=str((meta.get('run') or {}).get('mode') or ''), overrides=overrides)
+                        mode=str((meta.get('run') or {}).get('mode') or ''), overrides=overrides,
+                        references_as_recorded=all(followed.values()))
+    steps, rep.reference_not_recorded = feed_plan(inputs, followed)
     m = len(next(iter(applied.values())).commands)
     rep.first_tick = next(tick for kind, _, tick in inputs if kind == 'state')
     log_dir = log_dir or Path(tempfile.mkdtemp(prefix='ct_regress_'))
@@ -187,8 +283,9 @@ def regress(path: str | os.PathLike[str], *, overrides: Optional[dict[str, str]]
             from cable_transport_msgs.msg import InternalMotion, PayloadReference, SystemState
 
             pubs = {'state': node.create_publisher(SystemState, '/sim/state', QOS_CONTROL),
-                    '/payload/reference': node.create_publisher(PayloadReference, '/payload/reference', QOS_CONTROL),
-                    '/internal_motion': node.create_publisher(InternalMotion, '/internal_motion', QOS_LATCHED)}
+                    '/internal_motion': node.create_publisher(InternalMotion, '/internal_motion', QOS_LATCHED),
+                    **{c: node.create_publisher(PayloadReference, _reference_topic(c), QOS_CONTROL)
+                       for c in REFERENCE_CONSUMERS}}
             got: dict[int, dict[int, Any]] = {}
             dec = codec_for(UavCommand).decode
 
@@ -198,6 +295,17 @@ def regress(path: str | os.PathLike[str], *, overrides: Optional[dict[str, str]]
 
             for i in range(m):
                 node.create_subscription(UavCommand, f'/uav{i}/command', on_cmd, QOS_CONTROL, raw=True)
+            replayed: dict[str, dict[int, int]] = {c: {} for c in REFERENCE_CONSUMERS}
+
+            def on_followed(c: str, decode: Any) -> Any:   # which reference the replay's tick followed
+                def callback(data: bytes) -> None:
+                    out = decode(data)
+                    replayed[c][int(out.tick)] = _stamp_ns(out.reference_stamp)
+                return callback
+
+            for c, topic in REFERENCE_CONSUMERS.items():
+                cls = TaskSpaceCommand if topic == '/task_space/command' else AnchorReferenceArray
+                node.create_subscription(cls, topic, on_followed(c, codec_for(cls).decode), QOS_CONTROL, raw=True)
             procs.start('controller_container', _container_argv(meta, overrides))
 
             def spin(pred: Any, timeout: float) -> bool:
@@ -210,17 +318,20 @@ def regress(path: str | os.PathLike[str], *, overrides: Optional[dict[str, str]]
                 return pred()
 
             ready = lambda: (node.count_subscribers('/sim/state') >= 2 and  # noqa: E731
-                             node.count_subscribers('/payload/reference') >= 2 and
+                             all(node.count_subscribers(_reference_topic(c)) for c in REFERENCE_CONSUMERS) and
                              all(node.count_publishers(f'/uav{i}/command') for i in range(m)))
             if not spin(ready, CONNECT_TIMEOUT_S):
                 raise RecordingError('the controllers did not connect within '
                                      f'{CONNECT_TIMEOUT_S:g} s (logs in {log_dir})')
             spin(lambda: False, 0.3)  # let the other side see the matches too
             thrust_d: list[float] = []
-            for kind, data, tick in inputs:
+            for kind, data, tick in steps:
                 pubs[kind].publish(data)
                 if kind != 'state':
-                    spin(lambda: False, 0.002)  # taken before the state that follows
+                    # delivered before the state that follows (the controllers are idle, every
+                    # command of the tick before is in); had both arrived together, a node takes
+                    # its reference subscription's first (created first); checked below
+                    spin(lambda: False, 0.002)
                     continue
                 rep.ticks += 1
                 spin(lambda: len(got.get(tick, {})) >= m, ANSWER_TIMEOUT_S)
@@ -242,6 +353,10 @@ def regress(path: str | os.PathLike[str], *, overrides: Optional[dict[str, str]]
                         rep.first_over = rep.first_over or {'tick': tick, 'uav': i, 'thrust_N': dt,
                                                             'attitude_deg': da}
             rep.median_thrust_N = statistics.median(thrust_d) if thrust_d else 0.0
+            spin(lambda: False, 0.2)  # the last bundles
+            rep.reference_mismatch = sum(
+                1 for c, by_tick in followed.items() for tick, stamp in by_tick.items()
+                if tick in replayed[c] and replayed[c][tick] != stamp)
         finally:
             ctx.try_shutdown()
     return rep

@@ -153,8 +153,8 @@ class AnchorReferenceNode(Node):
             self._pose0 = (cv.stamp_to_s(msg.header.stamp),
                            cv.reference_moving_with_state(cv.payload_state_from_msg(msg)))
         outs = self._prepare(msg, geo)
-        if outs is not None:
-            self._add('state', msg.tick, outs)
+        if outs is not None:  # with the stamp of the payload reference they followed
+            self._add('state', msg.tick, (outs, self._refs.stamp))
 
     def _on_reference(self, msg: PayloadReferenceMsg) -> None:
         problem = reference_problem(msg, self._rate)  # the same test ct_report applies to a recording
@@ -244,15 +244,16 @@ class AnchorReferenceNode(Node):
 
     def _on_tick(self, tick: int, msgs: dict[str, Any]) -> None:
         """Tensions k joined with the prepared references of state k: fill in t_d,i, publish."""
-        outs, tn = msgs['state'], cv.tensions_from_msg(msgs['tensions'])
+        (outs, reference_stamp_s), tn = msgs['state'], cv.tensions_from_msg(msgs['tensions'])
         status = int(tn.status)
         for out, t_i in zip(outs, tn.t.tolist()):
             out.tension, out.tension_status = t_i, status
         for pub, out in zip(self._pubs, outs):
             pub.publish(out)
         if self._pub_array is not None:
-            self._pub_array.publish(cv.AnchorReferenceArray(header=cv.copy_header(outs[0].header), tick=tick,
-                                                            anchors=outs))
+            self._pub_array.publish(cv.AnchorReferenceArray(
+                header=cv.copy_header(outs[0].header), tick=tick, anchors=outs,
+                reference_stamp=cv.s_to_stamp(reference_stamp_s or 0.0)))
         self.health.counters.published += 1
 
     def _status(self) -> tuple[int, str]:

@@ -292,6 +292,11 @@ class ReferenceTracker:
         self.ref: Any = None
         self.stale_now = False  # the last at() found the reference stale
 
+    @property
+    def stamp(self) -> float | None:
+        """[s] stamp of the reference in use (None before the first one)."""
+        return self.watchdog.last if self.ref is not None else None
+
     def update(self, ref: Any, stamp: float) -> bool:
         """Use ``ref`` stamped ``stamp`` [s]; False (nothing changes) if it is older than the
         reference in use (a reordered or replayed message must not move the pilot back)."""

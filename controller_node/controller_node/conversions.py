@@ -391,13 +391,15 @@ def wrench_from_msg(w: Wrench) -> Array:
 
 
 def task_space_command_msg(out: TaskSpaceOutput, header: Header, tick: int, R_WL: Array,
-                           n_W: Array) -> TaskSpaceCommand:
-    """The wrench (23) with its errors and the measured geometry (R_WL, n_W (m, 3)) it used."""
+                           n_W: Array, reference_stamp_s: float | None = None) -> TaskSpaceCommand:
+    """The wrench (23) with its errors, the measured geometry (R_WL, n_W (m, 3)) it used and
+    the stamp [s] of the payload reference it followed (None: none yet, stamp 0)."""
     return TaskSpaceCommand(header=header, tick=int(tick), wrench=wrench_msg(out.wrench_W),
                             pose_error=np.asarray(out.pose_error, dtype=float).reshape(6),
                             twist_error=np.asarray(out.twist_error, dtype=float).reshape(6),
                             payload_orientation=quat_msg_from_rot(R_WL),
-                            cable_direction=float_list(np.asarray(n_W).reshape(-1)))
+                            cable_direction=float_list(np.asarray(n_W).reshape(-1)),
+                            reference_stamp=s_to_stamp(reference_stamp_s or 0.0))
 
 
 def geometry_from_task_space_command(team: Team, msg: TaskSpaceCommand) -> CableGeometry:

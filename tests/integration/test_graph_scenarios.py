@@ -172,7 +172,67 @@ def test_open_loop_regression_reproduces_the_run_and_sees_a_changed_gain(
     assert same.ok, same.describe()
     assert same.ticks >= 200 and same.compared >= 8 * 195 and same.missing == 0
     assert same.max_thrust_N <= 1e-6 and same.max_attitude_deg <= 1e-6, same.describe()
+    assert same.references_as_recorded and same.reference_mismatch == 0, same.describe()
     changed = regress(path, duration_s=1.0, overrides={"k2": "[150.0, 150.0, 150.0]"},
                       log_dir=tmp_path / "changed")
     assert not changed.ok and changed.over_tolerance > 0.9 * changed.compared, changed.describe()
     assert changed.max_thrust_N > 1e-2
+
+
+def _first_reference_logged_before_the_state_it_missed(src: Path, dst: Path) -> int:
+    """A copy of ``src`` in which the recorder got the first /payload/reference before the
+    state preceding the first tick that followed it (as in the CI run that failed: 0.29 N at
+    tick 2), the controllers still after. Returns that state's tick."""
+    from cable_transport_msgs.msg import SystemState, TaskSpaceCommand
+    from cable_transport_ros.cdr import codec_for
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    with open(src, "rb") as f:
+        reader = make_reader(f)
+        records = list(reader.iter_messages(log_time_order=True))
+        metadata = [(m.name, dict(m.metadata)) for m in reader.iter_metadata()]
+    cmd_dec, state_dec = codec_for(TaskSpaceCommand).decode, codec_for(SystemState).decode
+    first_following = min(int(cmd_dec(m.data).tick) for _, c, m in records
+                          if c.topic == "/task_space/command" and cmd_dec(m.data).reference_stamp.nanosec
+                          + cmd_dec(m.data).reference_stamp.sec > 0)
+    missed = first_following - 1
+    state_time = next(m.log_time for _, c, m in records
+                      if c.topic == "/sim/state" and int(state_dec(m.data).tick) == missed)
+    first_ref = next(m for _, c, m in records if c.topic == "/payload/reference")
+    assert first_ref.log_time > state_time
+    with open(dst, "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2", library="test")
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        for schema, channel, msg in records:
+            if schema.id not in schemas:
+                schemas[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
+            if channel.id not in channels:
+                channels[channel.id] = w.register_channel(channel.topic, channel.message_encoding,
+                                                          schemas[schema.id], dict(channel.metadata))
+            log_time = state_time - 1 if msg is first_ref else msg.log_time
+            w.add_message(channels[channel.id], log_time, msg.data, msg.publish_time, msg.sequence)
+        for name, data in metadata:
+            w.add_metadata(name, data)
+        w.finish()
+    return missed
+
+
+def test_regression_feeds_each_controller_the_references_it_followed(
+        run_b: tuple[dict, Path], tmp_path: Path) -> None:
+    """CI failed test above once: its recorder got the first reference before state 2, the
+    controllers after; fed in the recorder's order, the replayed controllers followed it one
+    tick early (0.29 N, 0.2 deg at tick 2). The commands now say which reference they followed
+    and the replay feeds exactly those: the same recording with the first reference logged
+    early is reproduced."""
+    from cable_transport_tools.regress import regress
+
+    _, path = run_b
+    moved = tmp_path / "moved.mcap"
+    missed = _first_reference_logged_before_the_state_it_missed(path, moved)
+    assert missed >= 0
+    rep = regress(moved, duration_s=0.5, log_dir=tmp_path / "moved")
+    assert rep.ok and rep.reference_mismatch == 0 and rep.reference_not_recorded == 0, rep.describe()
+    assert rep.max_thrust_N <= 1e-6 and rep.max_attitude_deg <= 1e-6, rep.describe()

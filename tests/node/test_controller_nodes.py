@@ -16,7 +16,7 @@ rclpy = pytest.importorskip('rclpy')
 from cable_transport.control.tension import distribute_clarabel, distribute_pinv  # noqa: E402
 from cable_transport.kinematics import wrench_matrix  # noqa: E402
 from cable_transport.model import default_team  # noqa: E402
-from cable_transport_msgs.msg import (AnchorReference, InternalMotion, PayloadReference, SystemState, TaskSpaceCommand,  # noqa: E402
+from cable_transport_msgs.msg import (AnchorReference, AnchorReferenceArray, InternalMotion, PayloadReference, SystemState, TaskSpaceCommand,  # noqa: E402
                                       TensionVector, UavCommand)
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
@@ -151,6 +151,7 @@ def test_task_space_hover_wrench_and_nan_rejection(h: Harness):
     assert cmd.tick == 5 and cv.stamp_to_s(cmd.header.stamp) == pytest.approx(1.0)
     assert np.allclose(cv.wrench_from_msg(cmd.wrench), HOVER_WRENCH, atol=1e-9)
     assert np.allclose(cmd.pose_error, 0.0, atol=1e-12)
+    assert cv.stamp_to_s(cmd.reference_stamp) == pytest.approx(0.99)  # the reference it followed
     bad = hover_state(6, 1.01)
     bad.payload.twist.linear.x = float('nan')
     ps.publish(bad)
@@ -223,6 +224,35 @@ def test_tension_distributor_static_solution_and_infeasible(h: Harness):
     # an old tick arriving late is dropped and counted
     pw.publish(wrench_cmd(2, HOVER_WRENCH))
     assert h.until(lambda: node.health.counters.dropped_stale_ticks == 1, 5.0)
+
+
+def test_commands_name_the_reference_they_followed(h: Harness):
+    """Before the first reference a controller holds the measured payload, then it follows the
+    newest reference: the task-space command and the anchor-reference bundle say which (stamp 0:
+    none yet). ct_regress needs it: in a run a reference can reach the recorder before a state
+    and a controller after it (CI failed so: the first reference, one tick apart)."""
+    ts = TaskSpaceControllerNode(context=h.ctx, parameter_overrides=FAST)
+    ar = AnchorReferenceNode(context=h.ctx, parameter_overrides=FAST)
+    h.add(ts)
+    h.add(ar)
+    cmds = h.listen('/task_space/command', TaskSpaceCommand)
+    bundles = h.listen('/anchor_references', AnchorReferenceArray)
+    ps, pt = h.pub('/sim/state', SystemState), h.pub('/tensions', TensionVector)
+    pr = h.pub('/payload/reference', PayloadReference)
+    h.connected(['/sim/state', '/tensions', '/payload/reference'], ['/task_space/command', '/anchor_references'])
+    tn = cv.Tensions(t=T_STATIC, baseline=T_PINV, t_min=TEAM.bounds.t_min, t_max=TEAM.bounds.t_max, status=0,
+                     wrench_residual=0.0, solver='fast', solve_time_us=1.0, n_W=TEAM.initial.n_W)
+    for k in range(3):
+        if k == 1:
+            pr.publish(hover_reference(1, 0.005))
+            assert h.until(lambda: ts._refs.ref is not None and ar._refs.ref is not None, 5.0)
+        ps.publish(hover_state(k, 0.01 * k))
+        pt.publish(cv.tension_vector_msg(tn, header(0.01 * k), k))
+        assert h.until(lambda: len(cmds) > k and len(bundles) > k)
+    want = [0.0, 0.005, 0.005]
+    assert [cv.stamp_to_s(c.reference_stamp) for c in cmds] == pytest.approx(want)
+    assert [cv.stamp_to_s(b.reference_stamp) for b in bundles] == pytest.approx(want)
+    assert [b.tick for b in bundles] == [0, 1, 2]
 
 
 def test_anchor_reference_at_current_anchors(h: Harness):
