@@ -60,6 +60,11 @@ _PARAMS: List[Tuple[str, Any, str, Optional[Tuple[float, float]]]] = [
     ("internal_motion_mode", 0, "Initial internal motion: 0 RIGID_WITH_PAYLOAD (eq. 30), "
      "1 SHRINK_BLOOM (eq. 29), 2 FIXED_WORLD", (0, 2)),
     ("alpha", 0.0, "Initial signed shrink/bloom rate [rad/s] (>0 shrink, <0 bloom)", (-1.0, 1.0)),
+    ("controllers_reference_timeout_s", 0.5, "The controllers' reference_timeout_s [s, sim] "
+     "(controllers.yaml; 0 = never stale): a reference older than min(0.1 s, it) is braked to rest "
+     "by them, so after a longer gap in this node's references (short of CPU, stopped) the "
+     "reference resumes from where they hold it instead of jumping to where the filter got",
+     (0.0, 60.0)),
 ]
 
 
@@ -76,6 +81,7 @@ class TeleopConfig:
     cmd_vel_frame: Frame
     internal_motion_mode: InternalMotionMode
     alpha: float
+    controllers_reference_timeout_s: float = 0.5
 
 
 def _descriptor(name: str, default: Any, description: str,
@@ -193,4 +199,5 @@ def declare_and_load(node: Node) -> TeleopConfig:
         initial_R_WL=rpy_to_rot(np.asarray(values["initial_rpy"], dtype=float)),
         filter_params=fp, mapping=mapping, cmd_vel_frame=frames[values["cmd_vel_frame"]],
         internal_motion_mode=InternalMotionMode(values["internal_motion_mode"]),
-        alpha=float(values["alpha"]))
+        alpha=float(values["alpha"]),
+        controllers_reference_timeout_s=float(values["controllers_reference_timeout_s"]))

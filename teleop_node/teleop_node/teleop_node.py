@@ -21,6 +21,8 @@ import dataclasses
 import sys
 from typing import Optional
 
+import numpy as np
+
 from cable_transport_msgs.msg import InternalMotion, PayloadReference, SystemState
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
@@ -31,7 +33,9 @@ from cable_transport_ros.cli import answer_help
 from cable_transport_ros.fastio import fast_publisher
 
 from teleop_node.runner import run
-from cable_transport.teleop.filter import FilterState, VelocityCommand, initial_state, step
+from cable_transport.control.reference_hold import coast_s, held_reference
+from cable_transport.control.task_space import PayloadReference as CoreReference
+from cable_transport.teleop.filter import FilterState, VelocityCommand, initial_state, resume_state, step
 from cable_transport.teleop.mapping import initial_joy_state, map_joy, validate_joy
 from teleop_node import conversions as conv
 from teleop_node.params import declare_and_load, help_docs
@@ -60,6 +64,7 @@ class TeleopNode(Node):
         self.rejected = {"joy": 0, "cmd_vel": 0, "state": 0}
         self.clock_mismatch = False  # the first /sim/state was stamped on another clock
         self.accepted = {"joy": 0, "cmd_vel": 0}
+        self.resumed = 0  # gaps after which the reference resumed from the controllers' hold
 
         self._ref_pub = fast_publisher(self, PayloadReference, "/payload/reference", QOS_REFERENCE)
         self._im_pub = self.create_publisher(InternalMotion, "/internal_motion", QOS_INTERNAL_MOTION)
@@ -135,6 +140,8 @@ class TeleopNode(Node):
                                        throttle_duration_sec=THROTTLE_S)
                 return
             self._state = initial_state(now, *self._init_pose)
+        elif now - self._state.t > coast_s(self.cfg.controllers_reference_timeout_s):
+            self._resume(now)
         else:
             new = step(self.cfg.filter_params, self._state, self._cmd, now - self._state.t)
             if new is self._state:  # clock did not advance
@@ -143,6 +150,26 @@ class TeleopNode(Node):
         self._ref_pub.publish(conv.reference_to_msg(
             self._state, conv.seconds_to_time(now), self.cfg.frame_id,
             tick=conv.sim_tick(now, self.cfg.control_rate_hz)))
+
+    def _resume(self, now: float) -> None:
+        """A gap in this node's references longer than the controllers' coast (the node was
+        short of CPU or stopped): they have been braking the last reference to rest since
+        (reference_hold.held_reference). Resume from where they hold it, not from where the
+        filter would have got: that jump is what they would chase (issue 14's malformed-input
+        trials: a 0.2 s gap, then 7-8 mm of error)."""
+        gap = now - self._state.t
+        s = self._state
+        held = held_reference(CoreReference(p_W=s.p_W, R_WL=s.R_WL, v_W=s.v[:3], omega_W=s.v[3:],
+                                            a_W=s.a[:3], omegadot_W=s.a[3:]),
+                              gap, self.cfg.controllers_reference_timeout_s)
+        self._state = dataclasses.replace(
+            resume_state(now, held.p_W, held.R_WL, np.concatenate([held.v_W, held.omega_W]),
+                         np.concatenate([held.a_W, held.omegadot_W]), self.cfg.filter_params.grid_dt),
+            tick=s.tick + 1, status=s.status)
+        self.resumed += 1
+        self.get_logger().warning(f"no reference published for {gap:.3f} s of sim time: resumed from "
+                                  f"where the controllers hold it ({self.resumed} so far)",
+                                  throttle_duration_sec=THROTTLE_S)
 
     def _publish_internal_motion(self) -> None:
         js = self._joy_state
@@ -167,7 +194,8 @@ class TeleopNode(Node):
                        ("saturated", st.saturated), ("at_workspace_limit", st.at_workspace_limit),
                        ("at_tilt_limit", st.at_tilt_limit),
                        ("tick", self._state.tick)]
-        values += [("internal_motion_mode", int(self._joy_state.mode)),
+        values += [("resumed_after_gap", self.resumed),
+                   ("internal_motion_mode", int(self._joy_state.mode)),
                    ("alpha", self._joy_state.alpha)]
         self._diag_pub.publish(conv.diagnostics_msg(self.get_clock().now().to_msg(),
                                                     "teleop_node", level, message, values))

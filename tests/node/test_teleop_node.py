@@ -254,6 +254,66 @@ def test_timer_follows_sim_clock(graph):
     assert pilot.refs[0].tick >= 1000
 
 
+def _core_reference(ref):
+    from cable_transport.control.task_space import PayloadReference as Core
+    from cable_transport.geometry import quat_to_rot
+
+    q = ref.pose.orientation
+    tw, ac = ref.twist, ref.accel
+    return Core(p_W=_pos(ref), R_WL=quat_to_rot(np.array([q.w, q.x, q.y, q.z])),
+                v_W=_lin(ref), omega_W=np.array([tw.angular.x, tw.angular.y, tw.angular.z]),
+                a_W=np.array([ac.linear.x, ac.linear.y, ac.linear.z]),
+                omegadot_W=np.array([ac.angular.x, ac.angular.y, ac.angular.z]))
+
+
+@pytest.mark.parametrize('gap_s', [0.05, 0.3])
+def test_after_a_gap_the_reference_resumes_from_where_the_controllers_hold_it(graph, gap_s):
+    """Issue 14: short of CPU in the malformed-input trials, teleop_node published nothing for
+    0.2 s of sim time; the controllers braked its last reference from 0.1 s on, then its next
+    reference was where the filter had got meanwhile, a jump they chased (7-8 mm). After a gap
+    longer than the controllers' coast it now resumes from their held reference (and counts
+    it); a shorter one is an ordinary step."""
+    from cable_transport.control.reference_hold import held_reference
+
+    _, ex, make, pilot = graph
+    node = make(use_sim_time=True, rate_hz=50.0, control_rate_hz=100.0)
+    t = [2.0]
+
+    def tick(dt=0.02):
+        t[0] += dt
+        c = Clock()
+        c.clock = conv.seconds_to_time(t[0])
+        pilot.clock.publish(c)
+
+    seen = [-1]
+
+    def moving():   # +x at full stick, dead-man held; the clock waits for the node (no gaps)
+        pilot.send_joy({1: 1.0}, [4])
+        if len(pilot.refs) > seen[0]:
+            seen[0] = len(pilot.refs)
+            tick()
+        return len(pilot.refs) > 10 and _lin(pilot.refs[-1])[0] > 0.2
+
+    assert spin_until(ex, moving, 20.0)
+    spin_until(ex, lambda: False, 0.1)
+    assert node.resumed == 0
+    last, n = pilot.refs[-1], len(pilot.refs)
+    t_last = last.header.stamp.sec + last.header.stamp.nanosec * 1e-9
+    t[0] = t_last
+    tick(gap_s)   # the node's timer wakes once, gap_s after its last reference
+    assert spin_until(ex, lambda: len(pilot.refs) > n, 5.0)
+    nxt = pilot.refs[n]
+    age = nxt.header.stamp.sec + nxt.header.stamp.nanosec * 1e-9 - t_last
+    assert age == pytest.approx(gap_s, abs=1e-6)
+    held = held_reference(_core_reference(last), age, 0.5)
+    if gap_s > 0.1:
+        assert node.resumed == 1
+        assert np.allclose(_pos(nxt), held.p_W, atol=1e-9) and np.allclose(_lin(nxt), held.v_W, atol=1e-9)
+    else:  # within the coast the controllers extrapolate, the filter steps on: no resume
+        assert node.resumed == 0
+        assert np.linalg.norm(_pos(nxt) - held.p_W) < 2e-3
+
+
 def test_bad_parameter_raises_config_error_naming_it():
     with private_context() as ctx:
         with pytest.raises(ConfigError, match='a_max'):

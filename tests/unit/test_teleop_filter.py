@@ -478,3 +478,33 @@ def test_tilt_limit_validated():
     for bad in (0.0, -0.1, 1.6, float("nan")):
         with pytest.raises(ConfigError, match="tilt_max"):
             FilterParams(tilt_max=bad)
+
+
+def test_resume_state_is_the_given_motion_and_continues_it():
+    """resume_state (teleop_node after a gap): exactly the given pose, twist and acceleration
+    at t, continued at constant acceleration through its first grid segment, then the filter
+    as usual: with the dead-man released it brakes to rest within its limits."""
+    from cable_transport.teleop.filter import resume_state
+
+    params = FilterParams(grid_dt=0.01)
+    R = rpy_to_rot(np.array([0.05, -0.02, 0.3]))
+    v = np.array([0.2, -0.1, 0.05, 0.0, 0.0, 0.1])
+    a = np.array([-0.3, 0.1, 0.0, 0.0, 0.0, -0.2])
+    s = resume_state(4.0, [1.0, 2.0, 3.0], R, v, a, params.grid_dt)
+    assert s.t == 4.0 and np.allclose(s.p_W, [1.0, 2.0, 3.0]) and np.allclose(s.R_WL, R)
+    assert np.allclose(s.v, v) and np.allclose(s.a, a)
+    dt = 0.006   # inside the first segment: constant acceleration, the pilot not yet heard
+    s1 = step(params, s, VelocityCommand(np.zeros(6), Frame.WORLD, True, 4.0), dt)
+    assert np.allclose(s1.p_W, np.array([1.0, 2.0, 3.0]) + v[:3] * dt + 0.5 * a[:3] * dt * dt, atol=1e-12)
+    assert np.allclose(s1.v, v + a * dt, atol=1e-12)
+    assert np.allclose(s1.R_WL, so3_exp(v[3:] * dt + 0.5 * a[3:] * dt * dt) @ R, atol=1e-9)
+    t, st = 4.0 + dt, s1
+    while t < 10.0:
+        st = step(params, st, VelocityCommand(np.zeros(6), Frame.WORLD, False, t), 0.02)
+        t += 0.02
+        assert np.all(np.abs(st.a) <= np.array(params.a_max) + 1e-9)
+    assert np.allclose(st.v, 0.0) and np.allclose(st.a, 0.0)
+    with pytest.raises(ConfigError, match="v"):
+        resume_state(4.0, [0.0, 0.0, 1.0], np.eye(3), [math.nan] * 6, np.zeros(6), 0.01)
+    with pytest.raises(ConfigError, match="a"):
+        resume_state(4.0, [0.0, 0.0, 1.0], np.eye(3), np.zeros(6), [0.0] * 5, 0.01)

@@ -309,6 +309,34 @@ def initial_state(t: float, p_W: Array, R_WL: Array) -> FilterState:
     return FilterState(t=float(t), p_W=p, R_WL=R, v=z, a=z, t0=float(t), grid=g)
 
 
+def resume_state(t: float, p_W: Array, R_WL: Array, v: Array, a: Array, grid_dt: float) -> FilterState:
+    """The filter at sim time t [s] in motion: pose (p_W (3,), R_WL (3, 3)), twist v (6,) and
+    acceleration a (6,) (world frame, as FilterState), its grid restarted at t with a
+    zero-jerk first segment, so that the state at t is exactly the given one and the segment
+    continues it (the pilot's command acts from the next grid point, within the filter's
+    limits from there). teleop_node resumes so from where the controllers hold its reference
+    after a gap in its output (cable_transport.control.reference_hold).
+
+    Raises ConfigError naming the argument for a non-finite value or a non-rotation."""
+    base = initial_state(t, p_W, R_WL)
+    rates = {}
+    for name, value in (("v", v), ("a", a)):
+        try:
+            arr = np.asarray(value, dtype=float).reshape(6)
+        except (TypeError, ValueError):
+            raise ConfigError(name, f"expected 6 numbers, got {value!r}") from None
+        if not np.all(np.isfinite(arr)):
+            raise ConfigError(name, f"must be finite, got {arr.tolist()}")
+        rates[name] = arr
+    v6, a6 = rates["v"], rates["a"]
+    h = float(grid_dt)
+    p, R = base.p_W, base.R_WL
+    p1 = p + v6[:3] * h + 0.5 * a6[:3] * h * h
+    R1 = _renormalize(_rotation_at(R, v6[3:], a6[3:], np.zeros(3), h))
+    g = GridPoint(k=0, p_W=p, R_WL=R, v=v6, a=a6, j=np.zeros(6), p1=p1, R1=R1, v1=v6 + a6 * h, a1=a6)
+    return FilterState(t=float(t), p_W=p, R_WL=R, v=v6, a=a6, t0=float(t), grid=g)
+
+
 # --------------------------------------------------------------------------------------------
 # scalar jerk-limited velocity tracker
 # --------------------------------------------------------------------------------------------
