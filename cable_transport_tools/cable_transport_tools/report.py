@@ -44,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from cable_transport.geometry import quat_to_rot, so3_log
+from cable_transport.geometry import quat_to_rot, so3_exp, so3_log
 
 from .mcap_io import READ_ERRORS, RecordingError, check_recording, damaged
 from .runlog import RunLog, load_run, metadata_value
@@ -66,25 +66,42 @@ def reference_timeout_s(run: RunLog) -> float:
 
 def reference_at(run: RunLog, t: Array, timeout_s: float | None = None) -> tuple[Array, Array, Array]:
     """Reference position (K,3), rotation (K,3,3) and validity (K,) at times t, as the
-    controllers hold it (controller_node.conversions.held_reference, as ReferenceTracker): the
-    newest accepted reference extrapolated to second order for up to REFERENCE_COAST_S (or
-    ``timeout_s``, default: the run's, :func:`reference_timeout_s`; 0 = for ever), then braked
-    to rest and held.
+    controllers hold it (cable_transport.control.reference_hold.held_reference, as
+    ReferenceTracker): the newest accepted reference extrapolated to second order for up to
+    REFERENCE_COAST_S (or ``timeout_s``, default: the run's, :func:`reference_timeout_s`; 0 =
+    for ever), then braked to rest and held.
     Extrapolating a stale reference for ever made a run whose teleop node died report metres
     of error while the payload followed the braked reference within millimetres."""
+    p, R, ok, _ = _held_references(run, t, None, timeout_s)
+    return p, R, ok
+
+
+def _held_references(run: RunLog, t: Array, ticks: Array | None, timeout_s: float | None = None
+                     ) -> tuple[Array, Array, Array, dict[int, Array]]:
+    """:func:`reference_at`, and where the recording says which reference the task-space
+    controller followed at a tick (``RunLog.followed``, by ``ticks``), that one: the newest
+    recorded one need not be it (a reference can reach the recorder before a state and the
+    controller after it). Also returns, for the ticks whose followed reference the recorder
+    did not get, k -> the controller's pose error (6,) (to rebuild the reference from)."""
+    from cable_transport.control.reference_hold import held_reference
     from cable_transport.control.task_space import PayloadReference
-    from controller_node.conversions import held_reference
 
     timeout = reference_timeout_s(run) if timeout_s is None else float(timeout_s)
     K = len(t)
     p = np.full((K, 3), np.nan)
     R = np.tile(np.eye(3), (K, 1, 1))
     ok = np.zeros(K, dtype=bool)
-    if len(run.ref_t) == 0:
-        return p, R, ok
-    idx = np.searchsorted(run.ref_t, t + 1e-9, side="right") - 1
+    unrecorded: dict[int, Array] = {}
+    followed = getattr(run, "followed", None) or {}
+    idx = np.searchsorted(run.ref_t, t + 1e-9, side="right") - 1 if len(run.ref_t) else np.full(K, -1)
     for k in range(K):
-        j = idx[k]
+        j = int(idx[k])
+        entries = followed.get(int(ticks[k])) if ticks is not None else None
+        if entries:
+            j, error = _followed_index(run.ref_t, entries)
+            if error is not None:
+                unrecorded[k] = error
+                continue
         if j < 0:
             continue
         v, a = run.ref_v[j], run.ref_a[j]
@@ -92,21 +109,53 @@ def reference_at(run: RunLog, t: Array, timeout_s: float | None = None) -> tuple
                                a_W=a[:3], omegadot_W=a[3:])
         ref = held_reference(ref, float(t[k] - run.ref_t[j]), timeout)
         p[k], R[k], ok[k] = ref.p_W, ref.R_WL, True
-    return p, R, ok
+    return p, R, ok, unrecorded
+
+
+def _followed_index(ref_t: Array, entries: list[tuple[float, Array]]) -> tuple[int, Array | None]:
+    """(index of the recorded reference a tick's task-space command followed, -1 if it
+    followed none yet; None) or (-1, its pose error) if the recorder did not get that one."""
+    for stamp, _ in entries:
+        if stamp == 0.0:
+            return -1, None
+        j = int(np.searchsorted(ref_t, stamp - 5e-9))
+        if j < len(ref_t) and abs(ref_t[j] - stamp) < 5e-9:
+            return j, None
+    return -1, entries[0][1]
 
 
 def tracking_errors(run: RunLog) -> tuple[Array, Array, Array, Array]:
-    """(t, position error [m], orientation error [deg], valid mask) over true-state ticks."""
+    """(t, position error [m], orientation error [deg], valid mask) over true-state ticks:
+    the true payload pose against the reference the task-space controller followed, held to
+    the state's time. Where the recorder did not get that reference (a recording gap), it is
+    rebuilt from the controller's recorded pose error and the measured state it saw
+    (p_d = p + e_p, R_d = exp(e_R) R): the figure is then still the flight's, not the
+    recording's (a teleop restart whose references the recorder missed read 222 mm)."""
+    return _tracking(run)[:4]
+
+
+def _tracking(run: RunLog) -> tuple[Array, Array, Array, Array, int]:
+    """:func:`tracking_errors` and the number of ticks whose followed reference the recorder
+    did not get."""
     st = run.state_true
     if st is None:
-        return np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool)
-    p_ref, R_ref, ok = reference_at(run, st.t)
+        return np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool), 0
+    p_ref, R_ref, ok, unrecorded = _held_references(run, st.t, st.tick)
+    if unrecorded:
+        from .runlog import measured_poses
+
+        rate = float(metadata_value(run, "run", "control_rate_hz") or 0.0)
+        seen = measured_poses(run.path, {int(st.tick[k]) for k in unrecorded}, rate)
+        for k, e in unrecorded.items():
+            if int(st.tick[k]) in seen:
+                p_m, q_m = seen[int(st.tick[k])]
+                p_ref[k], R_ref[k], ok[k] = p_m + e[:3], so3_exp(e[3:]) @ quat_to_rot(q_m), True
     e_p = np.linalg.norm(st.p_W - p_ref, axis=1)
     e_r = np.zeros(len(st.t))
     for k in range(len(st.t)):
         if ok[k]:
             e_r[k] = math.degrees(np.linalg.norm(so3_log(R_ref[k] @ quat_to_rot(st.q_WL[k]).T)))
-    return st.t, np.where(ok, e_p, np.nan), np.where(ok, e_r, np.nan), ok
+    return st.t, np.where(ok, e_p, np.nan), np.where(ok, e_r, np.nan), ok, len(unrecorded)
 
 
 def anchor_errors(run: RunLog) -> dict[int, tuple[Array, Array]]:
@@ -218,7 +267,7 @@ def summarize(run: RunLog, warmup_s: float = 1.0) -> dict[str, Any]:
     """The summary figures of a run (see module docstring); JSON-serialisable."""
     st = run.state_true
     scenario = metadata_value(run, "run", "scenario")
-    t, e_p, e_r, ok = tracking_errors(run)
+    t, e_p, e_r, ok, unrecorded = _tracking(run)
     t0 = float(t[ok][0]) + warmup_s if ok.any() else math.inf
     sel = ok & (t >= t0)
     anchors = anchor_errors(run)
@@ -244,6 +293,9 @@ def summarize(run: RunLog, warmup_s: float = 1.0) -> dict[str, Any]:
         "warmup_s": warmup_s,
         "max_pos_err_m": _max(e_p[sel]),
         "max_rot_err_deg": _max(e_r[sel]),
+        # ticks whose followed reference the recorder missed (their error is rebuilt from the
+        # controller's own pose error, see tracking_errors): a recording gap, stated
+        "reference_unrecorded_ticks": unrecorded,
         "max_anchor_err_m": max(anchor_max) if anchor_max else None,
         "payload_drift_m": _max(e_p[sel]),
         "tension_min_N": ten_min,
@@ -450,6 +502,9 @@ def table_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
         ("sim diagnostics", ", ".join(f"{k} {v}" for k, v in s["sim_diagnostics"].items())),
         ("latency state->last command", f"median {f(lat.get('median'), nd=2)} ms, p99 {f(lat.get('p99'), nd=2)} ms"),
         ("rejected messages (not used)", rejected_text(s.get("rejected_messages") or {})),
+        *([("references not recorded", f"{s['reference_unrecorded_ticks']} ticks followed a reference the "
+            "recorder did not get (error from the controller's own pose error there)")]
+          if s.get("reference_unrecorded_ticks") else []),
     ]
     rows += [("note", n) for n in s.get("notes") or []]
     return rows

@@ -40,6 +40,10 @@ def _stamp(h: Any) -> float:
     return float(h.stamp.sec) + 1e-9 * float(h.stamp.nanosec)
 
 
+def _stamp_of(stamp: Any) -> float:
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
 def _xyz(v: Any) -> list[float]:
     return [v.x, v.y, v.z]
 
@@ -96,6 +100,10 @@ class RunLog:
     sim_diagnostics: dict[str, str] = field(default_factory=dict)  # last /sim/diagnostics
     rejected: dict[str, dict[str, int]] = field(default_factory=dict)  # topic -> reason -> count
     publishers: dict[str, list[str]] = field(default_factory=dict)  # topic -> nodes (ct_record)
+    # tick -> [(stamp [s] of the reference the task-space controller followed (0: none yet),
+    # its pose error (6,) = [p_d - p; log(R_d R^T)] against the measured state)], one per
+    # accepted /task_space/command of the tick (empty for recordings before reference_stamp)
+    followed: dict[int, list[tuple[float, Array]]] = field(default_factory=dict)
 
 
 def _finite(values: Any) -> bool:
@@ -154,8 +162,9 @@ def load_run(path: str | Path, measured: bool = False) -> RunLog:
     sim_diag: dict[str, str] = {}
     latency: dict[int, float] = {}
     fresh: dict[int, int] = {}
+    followed: dict[int, list[tuple[float, Array]]] = {}
     wanted = {"/sim/state_true", "/sim/state", "/payload/reference", "/tensions",
-              "/sim/diagnostics", "/anchor_references", "/sim/applied_commands"}
+              "/sim/diagnostics", "/anchor_references", "/sim/applied_commands", "/task_space/command"}
     rejected: dict[str, dict[str, int]] = {}
 
     def reject(topic: str, why: str | None) -> bool:
@@ -193,6 +202,11 @@ def load_run(path: str | Path, measured: bool = False) -> RunLog:
             for a in msg.anchors:
                 p = a.position
                 anchor.setdefault(int(a.uav_id), {})[int(msg.tick)] = np.array([p.x, p.y, p.z])
+        elif topic == "/task_space/command":
+            stamp = getattr(msg, "reference_stamp", None)
+            if stamp is not None and not reject(topic, "nonfinite" if not _finite(msg.pose_error) else
+                                                validate.task_space_problem(msg, len(msg.cable_direction) // 3, rate)):
+                followed.setdefault(int(msg.tick), []).append((_stamp_of(stamp), np.array(msg.pose_error, dtype=float)))
         elif topic == "/sim/applied_commands":
             latency[int(msg.tick)] = float(msg.latency_s)
             fresh[int(msg.tick)] = int(sum(bool(f) for f in msg.fresh))
@@ -245,7 +259,20 @@ def load_run(path: str | Path, measured: bool = False) -> RunLog:
         sim_diagnostics=sim_diag,
         rejected={t: r for t, r in rejected.items() if r},
         publishers={str(t): list(v) for t, v in publishers.items()} if isinstance(publishers, dict) else {},
+        followed=followed,
     )
+
+
+def measured_poses(path: str | Path, ticks: set[int], rate_hz: float = 0.0) -> dict[int, tuple[Array, Array]]:
+    """tick -> (p_W (3,), q_WL (4,) [w, x, y, z]) of the accepted /sim/state of those ticks
+    (the measured states the controllers saw; decoded only when a report needs them)."""
+    out: dict[int, tuple[Array, Array]] = {}
+    for _topic, _log, _pub, msg in read_records(path, ["/sim/state"], log_time_order=False):
+        tick = int(msg.tick)
+        if tick in ticks and tick not in out and state_problem(msg) is None \
+                and validate.state_problem(msg, len(msg.uavs), rate_hz) is None:
+            out[tick] = (np.array(_pos(msg.payload.pose)), np.array(_quat_wxyz(msg.payload.pose)))
+    return out
 
 
 def metadata_value(run: RunLog, name: str, key: str) -> Any:

@@ -124,42 +124,22 @@ def run_b(runs_dir: Path, duration_s: float, *, extra: Sequence[tuple[str, list[
         return s, str(exc)
 
 
-def _reference_timeout_s() -> float:
-    """reference_timeout_s of the controllers in ros_ws/config/controllers.yaml (what ct_demo
-    starts task space and anchor reference with)."""
-    import yaml
-
-    cfg = yaml.safe_load((HERE.parents[1] / "ros_ws" / "config" / "controllers.yaml").read_text())
-    return float(cfg["/**"]["ros__parameters"]["reference_timeout_s"])
-
-
-def held_reference_positions(run: Any, t: np.ndarray, timeout_s: float) -> np.ndarray:
-    """(K, 3) payload reference positions [m] at times t as the controllers hold them
-    (cable_transport_tools.report.reference_at: extrapolated while at most ``timeout_s`` old,
-    then braked to rest and held). NaN before the first reference."""
-    from cable_transport_tools.report import reference_at
-
-    p, _R, _ok = reference_at(run, t, timeout_s)
-    return p
-
-
 def errors(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """(t [s, sim], payload position error [m]) of a recording: the true payload position
-    against the accepted references as the controllers use them (:func:`held_reference_positions`).
+    """(t [s, sim], payload position error [m]) of a recording, as ct_report has it
+    (cable_transport_tools.report.tracking_errors): the true payload position against the
+    reference the task-space controller followed, held as the controllers hold it.
 
-    ct_report extrapolated the newest reference for ever until it took the same rule; while
-    the teleop node is dead (a SIGKILL trial, several seconds before its restart publishes
-    again) the controllers brake the stale reference to rest, and that figure grew with the
-    outage (0.28 m/s x 8.8 s = 2.45 m in make faults) although the payload followed the
-    braked reference within mm."""
+    ct_report extrapolated the newest reference for ever until it took the controllers' rule;
+    while the teleop node is dead (a SIGKILL trial, several seconds before its restart
+    publishes again) the controllers brake the stale reference to rest, and that figure grew
+    with the outage (0.28 m/s x 8.8 s = 2.45 m in make faults) although the payload followed
+    the braked reference within mm. And a teleop restart whose references the recorder missed
+    read 222 mm: the followed reference is now taken from the task-space commands."""
+    from cable_transport_tools.report import tracking_errors
     from cable_transport_tools.runlog import load_run
 
-    run = load_run(path)
-    st = run.state_true
-    if st is None:
-        return np.zeros(0), np.zeros(0)
-    p_ref = held_reference_positions(run, st.t, _reference_timeout_s())
-    return st.t, np.linalg.norm(st.p_W - p_ref, axis=1)
+    t, e_p, _, _ = tracking_errors(load_run(path))
+    return t, e_p
 
 
 WARMUP_S = 1.0  # [s, sim] after the first reference, left out of the maximum (as ct_report does)

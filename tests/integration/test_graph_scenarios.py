@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -186,7 +187,6 @@ def _first_reference_logged_before_the_state_it_missed(src: Path, dst: Path) -> 
     from cable_transport_msgs.msg import SystemState, TaskSpaceCommand
     from cable_transport_ros.cdr import codec_for
     from mcap.reader import make_reader
-    from mcap.writer import Writer
 
     with open(src, "rb") as f:
         reader = make_reader(f)
@@ -201,23 +201,66 @@ def _first_reference_logged_before_the_state_it_missed(src: Path, dst: Path) -> 
                       if c.topic == "/sim/state" and int(state_dec(m.data).tick) == missed)
     first_ref = next(m for _, c, m in records if c.topic == "/payload/reference")
     assert first_ref.log_time > state_time
+    _copy_recording(records, metadata, dst, lambda _c, m: state_time - 1 if m is first_ref else m.log_time)
+    return missed
+
+
+def _copy_recording(records: list, metadata: list, dst: Path, log_time: Any) -> None:
+    """Write ``records`` ((schema, channel, message) in log order) and ``metadata`` to
+    ``dst``, each message at ``log_time(channel, message)`` (None: left out)."""
+    from mcap.writer import Writer
+
     with open(dst, "wb") as f:
         w = Writer(f)
         w.start(profile="ros2", library="test")
         schemas: dict[int, int] = {}
         channels: dict[int, int] = {}
         for schema, channel, msg in records:
+            t = log_time(channel, msg)
+            if t is None:
+                continue
             if schema.id not in schemas:
                 schemas[schema.id] = w.register_schema(schema.name, schema.encoding, schema.data)
             if channel.id not in channels:
                 channels[channel.id] = w.register_channel(channel.topic, channel.message_encoding,
                                                           schemas[schema.id], dict(channel.metadata))
-            log_time = state_time - 1 if msg is first_ref else msg.log_time
-            w.add_message(channels[channel.id], log_time, msg.data, msg.publish_time, msg.sequence)
+            w.add_message(channels[channel.id], t, msg.data, msg.publish_time, msg.sequence)
         for name, data in metadata:
             w.add_metadata(name, data)
         w.finish()
-    return missed
+
+
+def test_report_measures_against_the_followed_reference_through_a_recording_gap(
+        run_b: tuple[dict, Path], tmp_path: Path) -> None:
+    """Issue 14: after a teleop restart the recorder got none of the new node's references
+    for 4 s while the controllers did, and the report, holding the last recorded one, read
+    222 mm. The task-space command names the reference it followed: the report uses exactly
+    that one, and where the recorder lacks it rebuilds it from the controller's pose error,
+    saying how many ticks. 1.5 s of references cut from the recording change nothing."""
+    from mcap.reader import make_reader
+
+    from cable_transport_tools.report import summarize, tracking_errors
+    from cable_transport_tools.runlog import load_run
+
+    _, path = run_b
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        records = list(reader.iter_messages(log_time_order=True))
+        metadata = [(m.name, dict(m.metadata)) for m in reader.iter_metadata()]
+    t0 = next(m.log_time for _, c, m in records if c.topic == "/payload/reference")
+    cut = (t0 + 8_000_000_000, t0 + 9_500_000_000)   # [ns] a gap of 1.5 s in the pilot's motion
+    gap = tmp_path / "gap.mcap"
+    _copy_recording(records, metadata, gap, lambda c, m: None if c.topic == "/payload/reference"
+                    and cut[0] <= m.log_time < cut[1] else m.log_time)
+    whole, cut_run = load_run(path), load_run(gap)
+    assert len(cut_run.ref_t) < len(whole.ref_t) - 50
+    t, e_whole, r_whole, ok = tracking_errors(whole)
+    t2, e_gap, r_gap, ok2 = tracking_errors(cut_run)
+    assert np.array_equal(t, t2) and np.array_equal(ok, ok2)
+    np.testing.assert_allclose(e_gap[ok], e_whole[ok], atol=1e-9)
+    np.testing.assert_allclose(r_gap[ok], r_whole[ok], atol=1e-6)
+    s = summarize(cut_run)
+    assert s["reference_unrecorded_ticks"] > 100 and summarize(whole)["reference_unrecorded_ticks"] == 0
 
 
 def test_regression_feeds_each_controller_the_references_it_followed(
