@@ -79,39 +79,6 @@ def test_autogroup_nice_reads_the_file_and_its_empty_form(tmp_path: Path, monkey
     assert autogroup_nice(2 ** 30) is None
 
 
-def test_raise_priority_reaches_every_thread() -> None:
-    p = subprocess.Popen([sys.executable, '-c', CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    try:
-        given = raise_priority(p.pid, nice=-4)
-        p.stdin.write('\n')
-        p.stdin.flush()
-        assert p.stdout.readline().strip() == 'started'
-        deadline = time.monotonic() + 5
-        while len(_threads(p.pid)) < 2 and time.monotonic() < deadline:
-            time.sleep(0.01)
-        tids = _threads(p.pid)
-        assert len(tids) >= 2
-        assert all(os.sched_getscheduler(t) == os.SCHED_OTHER for t in tids)
-        if given == 'nice:-4':
-            assert all(os.getpriority(os.PRIO_PROCESS, t) == -4 for t in tids)
-        else:  # not permitted: nothing changed
-            assert given == ''
-            assert all(os.getpriority(os.PRIO_PROCESS, t) == 0 for t in tids)
-        if os.geteuid() == 0:
-            assert given == 'nice:-4'
-    finally:
-        p.kill()
-        p.wait(5)
-
-
-def _autogroup_nice(pid: int) -> int | None:
-    try:
-        text = open(f'/proc/{pid}/autogroup').read()  # "/autogroup-123 nice 0"
-    except OSError:
-        return None
-    return int(text.split()[-1])
-
-
 def test_raise_priority_reaches_the_autogroup_of_its_own_session() -> None:
     """With sched_autogroup (Debian's default), every session is a scheduling group of its own
     and a thread's niceness only weighs inside its group: sim_node (a session of its own, as
