@@ -148,7 +148,8 @@ def _load(path: Path, duration_s: Optional[float]) -> tuple[list[Input], dict, d
                         first_anchor_tick = _old_bundle_tick(msg.data)
                     continue
                 out = followed_dec[ch.topic](msg.data)
-                followed[ch.topic][int(out.tick)] = _stamp_ns(out.reference_stamp)
+                if out.header.frame_id == 'world':   # the first of a tick: the graph's own node
+                    followed[ch.topic].setdefault(int(out.tick), _stamp_ns(out.reference_stamp))
                 if ch.topic == '/anchor_references' and first_anchor_tick is None:
                     first_anchor_tick = int(out.tick)   # tick in the bundle's header: after it
             elif ch.topic == '/sim/applied_commands':
