@@ -21,3 +21,10 @@ float64[] cable_direction
 # controllers hold a late reference); 0 before the first one (the controller then holds the
 # payload where it was measured). ct_regress feeds a replay exactly the references used.
 builtin_interfaces/Time reference_stamp
+# that reference itself, held to `header.stamp` as the controllers hold it: the
+# anchor-reference node computes its anchors from it whenever its own newest reference is
+# another one (a restarted teleop node's publisher matched late by one of them: anchors 2.4 cm
+# off the wrench's reference, slack cables) [m, -, m/s, rad/s, m/s^2, rad/s^2; world]
+geometry_msgs/Pose reference_pose
+geometry_msgs/Twist reference_twist
+geometry_msgs/Accel reference_accel

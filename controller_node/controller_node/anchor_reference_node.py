@@ -36,7 +36,7 @@ from cable_transport.kinematics import (FormationState, InternalMotionMode, anch
                                         formation_step, internal_motion)
 from cable_transport_msgs.msg import AnchorReference, AnchorReferenceArray, InternalMotion
 from cable_transport_msgs.msg import PayloadReference as PayloadReferenceMsg
-from cable_transport_msgs.msg import PlannedFormation, SystemState, TensionVector
+from cable_transport_msgs.msg import PlannedFormation, SystemState, TaskSpaceCommand, TensionVector
 from cable_transport.hetero.execute import load_plan_file
 from cable_transport.planning.formation import directions_world
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -44,16 +44,19 @@ from rclpy.node import Node
 
 from cable_transport_ros.fastio import fast_publisher, fast_subscription
 from cable_transport_ros.qos import control_subscription_qos
-from cable_transport_ros.validate import reference_problem, state_problem, tensions_problem
+from cable_transport_ros.validate import (quaternion_problem, reference_problem, state_problem, task_space_problem,
+                                          tensions_problem)
 
 from . import conversions as cv
 from .params import ANCHOR_FIXED_SPECS, CONTROL_RATE_SPEC, anchor_reference_specs, anchor_settable_specs
 from .common import (QOS_CONTROL, QOS_LATCHED, TOPIC_ANCHOR_ARRAY,
-                     TOPIC_INTERNAL_MOTION, TOPIC_PLANNED_FORMATION, TOPIC_REFERENCE, TOPIC_STATE, TOPIC_TENSIONS,
+                     TOPIC_INTERNAL_MOTION, TOPIC_PLANNED_FORMATION, TOPIC_REFERENCE, TOPIC_STATE,
+                     TOPIC_TASK_SPACE, TOPIC_TENSIONS,
                      NodeHealth, ReferenceTracker, TickJoin, declare_params,
                      diagnostics_spec, load_team_param, node_help, on_set_validator, run_node,
                      topic_anchor_reference)
 
+COMMANDS_KEPT = 64  # task-space commands kept for their tick's join (older ones are dropped)
 MAX_DT = 0.1  # [s] longest integration step of the formation (a gap in ticks is not integrated blindly)
 
 
@@ -84,6 +87,10 @@ class AnchorReferenceNode(Node):
                                                  omegadot_W=np.zeros(3)))
         self.health = NodeHealth(self, p['diagnostics_period_s'], status_fn=self._status)
         self.health.counters.extra['reference_stale_ticks'] = 0
+        # ticks whose anchors followed the task-space controller's reference instead of this
+        # node's own newest one (see _on_tick)
+        self.health.counters.extra['reference_from_task_space'] = 0
+        self._commands: dict[int, tuple[float, PayloadReference]] = {}  # tick -> (stamp, reference)
         self.health.watch_publishers(TOPIC_STATE, TOPIC_TENSIONS, TOPIC_REFERENCE)
         self._join = TickJoin(('state', 'tensions'), self._on_tick)
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
@@ -92,6 +99,10 @@ class AnchorReferenceNode(Node):
         self._pub_array = (fast_publisher(self, AnchorReferenceArray, TOPIC_ANCHOR_ARRAY, QOS_CONTROL)
                            if p['publish_array'] else None)
         sub_qos = control_subscription_qos(self)
+        # before /tensions: had both arrived together, the command (published before the
+        # tensions of its tick) is taken first
+        fast_subscription(self, TaskSpaceCommand, TOPIC_TASK_SPACE, self._on_command, sub_qos,
+                          self.health.reject_undecodable)
         fast_subscription(self, TensionVector, TOPIC_TENSIONS, self._on_tensions, sub_qos,
                           self.health.reject_undecodable)
         fast_subscription(self, PayloadReferenceMsg, TOPIC_REFERENCE, self._on_reference, sub_qos,
@@ -152,9 +163,10 @@ class AnchorReferenceNode(Node):
         if self._pose0 is None:  # a start or a restart: moving as measured (task_space_node)
             self._pose0 = (cv.stamp_to_s(msg.header.stamp),
                            cv.reference_moving_with_state(cv.payload_state_from_msg(msg)))
+        before = (self.formation, self.alpha, self._t_prev)   # to redo the tick with another reference
         outs = self._prepare(msg, geo)
         if outs is not None:  # with the stamp of the payload reference they followed
-            self._add('state', msg.tick, (outs, self._refs.stamp))
+            self._add('state', msg.tick, (outs, self._refs.stamp, before, msg, geo))
 
     def _on_reference(self, msg: PayloadReferenceMsg) -> None:
         problem = reference_problem(msg, self._rate)  # the same test ct_report applies to a recording
@@ -164,6 +176,21 @@ class AnchorReferenceNode(Node):
             return
         if not self._refs.update(cv.payload_reference_from_msg(msg), cv.stamp_to_s(msg.header.stamp)):
             self.health.reject('invalid', f'{TOPIC_REFERENCE} (older than the one in use)')
+
+    def _on_command(self, msg: TaskSpaceCommand) -> None:
+        """The reference the task-space controller followed at a tick (its held reference is in
+        the command): kept for the join of that tick."""
+        if not cv.is_finite_msg(msg):
+            self.health.reject('nonfinite', TOPIC_TASK_SPACE)
+            return
+        q = msg.reference_pose.orientation
+        problem = task_space_problem(msg, self.team.m, self._rate) or quaternion_problem(q.x, q.y, q.z, q.w)
+        if problem is not None:
+            self.health.reject('invalid', f'{TOPIC_TASK_SPACE} ({problem})')
+            return
+        self._commands[int(msg.tick)] = (cv.stamp_to_s(msg.reference_stamp), cv.reference_of_task_space_command(msg))
+        while len(self._commands) > COMMANDS_KEPT:
+            del self._commands[min(self._commands)]
 
     def _on_planned(self, msg: PlannedFormation) -> None:
         if not cv.is_finite_msg(msg) or len(msg.theta) != self.team.m:
@@ -196,7 +223,8 @@ class AnchorReferenceNode(Node):
             return
         self._add('tensions', msg.tick, msg)
 
-    def _prepare(self, msg: SystemState, geo: cv.CableGeometry) -> Optional[list[Any]]:
+    def _prepare(self, msg: SystemState, geo: cv.CableGeometry,
+                 followed: Optional[PayloadReference] = None) -> Optional[list[Any]]:
         """Everything of tick k's anchor references that does not depend on the tensions,
         computed when the state arrives (while the task-space controller and the tension
         distributor work on the same tick): the formation N_d integrated over one control
@@ -206,9 +234,12 @@ class AnchorReferenceNode(Node):
             self.health.counters.dropped_stale_ticks += 1
             return None
         t0, first = self._pose0  # set with the first state
-        ref, stale = self._refs.at(t, cv.reference_before_first(first, t - t0, self._refs.watchdog.timeout_s)
-                                   if self._refs.ref is None else None)
-        self.health.counters.extra['reference_stale_ticks'] += int(stale)
+        if followed is not None:  # the task-space controller's reference of this tick
+            ref = followed
+        else:
+            ref, stale = self._refs.at(t, cv.reference_before_first(first, t - t0, self._refs.watchdog.timeout_s)
+                                       if self._refs.ref is None else None)
+            self.health.counters.extra['reference_stale_ticks'] += int(stale)
         dt = 0.0 if self._t_prev is None else min(t - self._t_prev, MAX_DT)
         self._t_prev = t
         target = self.alpha_cmd if self.mode == InternalMotionMode.SHRINK_BLOOM else 0.0
@@ -244,7 +275,18 @@ class AnchorReferenceNode(Node):
 
     def _on_tick(self, tick: int, msgs: dict[str, Any]) -> None:
         """Tensions k joined with the prepared references of state k: fill in t_d,i, publish."""
-        (outs, reference_stamp_s), tn = msgs['state'], cv.tensions_from_msg(msgs['tensions'])
+        (outs, reference_stamp_s, before, state, geo), tn = msgs['state'], cv.tensions_from_msg(msgs['tensions'])
+        command = self._commands.pop(tick, None)
+        if command is not None and command[0] != (reference_stamp_s or 0.0):
+            # the task-space controller followed another reference than this node's newest
+            # (one of them has not matched a restarted teleop node's publisher yet: anchors
+            # 2.4 cm off its wrench's reference, slack cables, 150 mm): the anchors follow the
+            # wrench's reference, the tick redone from the formation it started from
+            self.formation, self.alpha, self._t_prev = before
+            redone = self._prepare(state, geo, command[1])
+            if redone is not None:
+                outs, reference_stamp_s = redone, command[0]
+                self.health.counters.extra['reference_from_task_space'] += 1
         status = int(tn.status)
         for out, t_i in zip(outs, tn.t.tolist()):
             out.tension, out.tension_status = t_i, status

@@ -336,15 +336,27 @@ def wrench_from_msg(w: Wrench) -> Array:
 
 
 def task_space_command_msg(out: TaskSpaceOutput, header: Header, tick: int, R_WL: Array,
-                           n_W: Array, reference_stamp_s: float | None = None) -> TaskSpaceCommand:
-    """The wrench (23) with its errors, the measured geometry (R_WL, n_W (m, 3)) it used and
-    the stamp [s] of the payload reference it followed (None: none yet, stamp 0)."""
-    return TaskSpaceCommand(header=header, tick=int(tick), wrench=wrench_msg(out.wrench_W),
-                            pose_error=np.asarray(out.pose_error, dtype=float).reshape(6),
-                            twist_error=np.asarray(out.twist_error, dtype=float).reshape(6),
-                            payload_orientation=quat_msg_from_rot(R_WL),
-                            cable_direction=float_list(np.asarray(n_W).reshape(-1)),
-                            reference_stamp=s_to_stamp(reference_stamp_s or 0.0))
+                           n_W: Array, reference_stamp_s: float | None = None,
+                           reference: PayloadReference | None = None) -> TaskSpaceCommand:
+    """The wrench (23) with its errors, the measured geometry (R_WL, n_W (m, 3)) it used, the
+    stamp [s] of the payload reference it followed (None: none yet, stamp 0) and that
+    reference as held at the state's time."""
+    cmd = TaskSpaceCommand(header=header, tick=int(tick), wrench=wrench_msg(out.wrench_W),
+                           pose_error=np.asarray(out.pose_error, dtype=float).reshape(6),
+                           twist_error=np.asarray(out.twist_error, dtype=float).reshape(6),
+                           payload_orientation=quat_msg_from_rot(R_WL),
+                           cable_direction=float_list(np.asarray(n_W).reshape(-1)),
+                           reference_stamp=s_to_stamp(reference_stamp_s or 0.0))
+    if reference is not None:
+        r = payload_reference_to_msg(reference, header, tick)
+        cmd.reference_pose, cmd.reference_twist, cmd.reference_accel = r.pose, r.twist, r.accel
+    return cmd
+
+
+def reference_of_task_space_command(msg: TaskSpaceCommand) -> PayloadReference:
+    """The reference a task-space command followed (its reference_pose, _twist, _accel)."""
+    return payload_reference_from_msg(PayloadReferenceMsg(pose=msg.reference_pose, twist=msg.reference_twist,
+                                                          accel=msg.reference_accel))
 
 
 def geometry_from_task_space_command(team: Team, msg: TaskSpaceCommand) -> CableGeometry:

@@ -121,7 +121,7 @@ class TaskSpaceControllerNode(Node):
         if not np.all(np.isfinite(geo.n_W)):
             self.health.reject('invalid', f'{TOPIC_STATE} (a UAV at its attachment point: no cable direction)')
             return
-        cmd = cv.task_space_command_msg(out, header, msg.tick, state.R_WL, geo.n_W, self._refs.stamp)
+        cmd = cv.task_space_command_msg(out, header, msg.tick, state.R_WL, geo.n_W, self._refs.stamp, ref)
         if not cv.is_finite_msg(cmd):
             self.health.reject('invalid', 'computed wrench (non-finite)')
             return

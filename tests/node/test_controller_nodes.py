@@ -255,6 +255,41 @@ def test_commands_name_the_reference_they_followed(h: Harness):
     assert [b.tick for b in bundles] == [0, 1, 2]
 
 
+def test_anchors_follow_the_task_space_controllers_reference_when_theirs_differs(h: Harness):
+    """Issue 14: after a teleop restart the anchor-reference node matched the new publisher
+    0.4 s after the task-space controller: its anchors followed the old, braked reference
+    while the wrench followed the new one, then jumped 2.4 cm (slack cables, 150 mm). The
+    task-space command carries the reference it followed; when it is not the node's own, the
+    node redoes the tick with it (counted)."""
+    from cable_transport.control.task_space import TaskSpaceOutput
+
+    node = AnchorReferenceNode(context=h.ctx, parameter_overrides=FAST)
+    h.add(node)
+    bundles = h.listen('/anchor_references', AnchorReferenceArray)
+    ps, pt = h.pub('/sim/state', SystemState), h.pub('/tensions', TensionVector)
+    pc = h.pub('/task_space/command', TaskSpaceCommand)
+    h.connected(['/sim/state', '/tensions', '/task_space/command'], ['/anchor_references'])
+    tn = cv.Tensions(t=T_STATIC, baseline=T_PINV, t_min=TEAM.bounds.t_min, t_max=TEAM.bounds.t_max, status=0,
+                     wrench_residual=0.0, solver='fast', solve_time_us=1.0, n_W=TEAM.initial.n_W)
+    moving = cv.reference_at_state(cv.payload_state_from_msg(hover_state(0, 0.0)))
+    moving = type(moving)(p_W=moving.p_W, R_WL=moving.R_WL, v_W=np.array([0.3, 0.0, 0.0]),
+                          omega_W=np.zeros(3), a_W=np.zeros(3), omegadot_W=np.zeros(3))
+    out = TaskSpaceOutput(wrench_W=HOVER_WRENCH, pose_error=np.zeros(6), twist_error=np.zeros(6))
+    for k in range(3):
+        ps.publish(hover_state(k, 0.01 * k))
+        if k:   # tick 0: no command, the node's own (the measured payload at rest)
+            pc.publish(cv.task_space_command_msg(out, header(0.01 * k), k, TEAM.initial.R_WL, TEAM.initial.n_W,
+                                                 0.005 if k == 1 else None, moving if k == 1 else None))
+            assert h.until(lambda: k in node._commands or len(bundles) > k, 5.0)
+        pt.publish(cv.tension_vector_msg(tn, header(0.01 * k), k))
+        assert h.until(lambda: len(bundles) > k)
+    v = [cv.vec(b.anchors[0].velocity) for b in bundles]
+    assert np.allclose(v[0], 0.0) and np.allclose(v[1], [0.3, 0.0, 0.0], atol=1e-9)
+    assert [cv.stamp_to_s(b.reference_stamp) for b in bundles] == pytest.approx([0.0, 0.005, 0.0])
+    # tick 2: the command followed none yet (stamp 0), the node neither: the same, not redone
+    assert node.health.counters.extra['reference_from_task_space'] == 1
+
+
 def test_anchor_reference_at_current_anchors(h: Harness):
     node = AnchorReferenceNode(context=h.ctx, parameter_overrides=FAST)
     h.add(node)
