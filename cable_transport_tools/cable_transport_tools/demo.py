@@ -50,6 +50,13 @@ PER_UAV_TOPICS = ["/uav*/anchor_reference", "/uav*/command"]
 # while an empty loop missed 1.1-2.4 % (bench/bench_jitter.py: the machine's own floor).
 # SCHED_FIFO was tried and dropped (procs.raise_priority says why).
 SIM_NICE_REALTIME = -10
+# The reference publishers (the pilot's side) are the one part of the graph the lockstep does
+# not pace: short of CPU, teleop_node fell 0.2 s of sim time behind, the controllers braked its
+# last reference from 0.1 s on and then met its next one ahead of them (issue 14's
+# malformed-input trials, 15 processes and the injector on 2 cores: 5.5 and 7.2 mm against
+# 1.1-1.8 mm). They run above the controllers in both modes, below a real-time sim_node.
+PILOT_NICE = -5
+PILOT_NODES = ("teleop_node", "plan_follower")
 
 
 READY_TIMEOUT_S = 60.0  # [s, wall] longest wait for the controllers before sim_node starts
@@ -97,9 +104,11 @@ def _with_state_subscribers(argv: list[str], n: int) -> list[str]:
 
 def _schedule(name: str, pid: int, realtime: bool) -> str:
     """Raise one started process (raise_priority's answer; "" = left at the default policy):
-    only sim_node, only in real time."""
+    sim_node in real time, the reference publishers (PILOT_NODES) always."""
     if name == "sim_node" and realtime:
         return raise_priority(pid, SIM_NICE_REALTIME)
+    if name in PILOT_NODES:
+        return raise_priority(pid, PILOT_NICE)
     return ""
 
 
@@ -294,6 +303,7 @@ def run_scenario(sc: Scenario, runs_dir: Path, *, composed: bool = False,
         try:
             progress = _Progress(env)
             supervisor.hold = None if realtime else progress.hold_sim
+            supervisor.started = lambda name, pid: scheduling.__setitem__(name, _schedule(name, pid, realtime))
             supervisor.subscribers, supervisor.spin = progress.subscription_endpoints, progress.spin
             supervisor.argv["ct_record"] = launch("ct_record", rec_argv)
             p = procs.start("ct_record", supervisor.argv["ct_record"])

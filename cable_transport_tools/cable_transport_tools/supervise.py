@@ -66,6 +66,7 @@ class Supervisor:
     hold: Callable[[bool], bool] | None = None  # lockstep: set sim_node's hold (True if it took)
     subscribers: Callable[[str], set] | None = None  # graph query: subscription endpoints of a topic
     spin: Callable[[float], None] = time.sleep  # wait while the graph goes on being served
+    started: Callable[[str, int], None] | None = None  # (name, pid) of a restarted process: its priority
     t0: float = field(default_factory=time.monotonic)
     events: list[dict] = field(default_factory=list)
     restarts: dict[str, int] = field(default_factory=dict)
@@ -107,7 +108,9 @@ class Supervisor:
                 event["held_sim_s"] = self._restart_recorder()
             else:
                 event["action"] = "restarted"
-                self.procs.restart(name, self.argv[name])
+                p = self.procs.restart(name, self.argv[name])
+                if self.started is not None:
+                    self.started(name, p.pid)
             self.say(f"ct_demo: {name} {event['action']}")
         return None
 

@@ -60,9 +60,12 @@ def test_b_tracks_the_pilot_within_targets(run_b: tuple[dict, Path]) -> None:
     assert s["tension_min_N"] >= s["t_min_N"] - 1e-6
     assert s["tension_max_N"] <= s["t_max_N"] + 1e-6
     assert s["slack_events"] == 0
-    # lockstep: every process keeps the default scheduling policy (only a real-time run
-    # raises sim_node)
-    assert s["scheduling"] == {name: "" for name in s["scheduling"]}
+    # lockstep: every process keeps the default scheduling policy but the teleop node (the
+    # one part the lockstep does not pace; a real-time run raises sim_node too)
+    assert {n: v for n, v in s["scheduling"].items() if n != "teleop_node"} == {
+        n: "" for n in s["scheduling"] if n != "teleop_node"}
+    if os.geteuid() == 0:
+        assert s["scheduling"]["teleop_node"].startswith("nice:-5"), s["scheduling"]
     assert len(s["scheduling"]) == s["processes"] and "ct_record" in s["scheduling"]
     # the summary and the figures are written next to the recording
     assert path.with_name(path.stem + ".summary.json").is_file()
