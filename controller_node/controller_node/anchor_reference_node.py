@@ -277,7 +277,8 @@ class AnchorReferenceNode(Node):
         """Tensions k joined with the prepared references of state k: fill in t_d,i, publish."""
         (outs, reference_stamp_s, before, state, geo), tn = msgs['state'], cv.tensions_from_msg(msgs['tensions'])
         command = self._commands.pop(tick, None)
-        if command is not None and command[0] != (reference_stamp_s or 0.0):
+        latest = self._t_prev == cv.stamp_to_s(state.header.stamp)  # no later state prepared since
+        if command is not None and command[0] != (reference_stamp_s or 0.0) and latest:
             # the task-space controller followed another reference than this node's newest
             # (one of them has not matched a restarted teleop node's publisher yet: anchors
             # 2.4 cm off its wrench's reference, slack cables, 150 mm): the anchors follow the
