@@ -128,6 +128,7 @@ def _load(path: Path, duration_s: Optional[float]) -> tuple[list[Input], dict, d
                                           TaskSpaceCommand, UavCommandArray)
     from cable_transport_ros.cdr import codec_for
     from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
 
     state_dec, applied_dec = codec_for(SystemState).decode, codec_for(UavCommandArray).decode
     ref_dec = codec_for(PayloadReference).decode
@@ -144,8 +145,8 @@ def _load(path: Path, duration_s: Optional[float]) -> tuple[list[Input], dict, d
                         '/anchor_references', '/task_space/command'], log_time_order=True):
             if ch.topic in followed_dec:
                 if b'reference_stamp' not in schema.data:   # recorded before the field existed
-                    if ch.topic == '/anchor_references' and first_anchor_tick is None:
-                        first_anchor_tick = _old_bundle_tick(msg.data)
+                    if ch.topic == '/anchor_references' and first_anchor_tick is None:   # its own layout
+                        first_anchor_tick = int(DecoderFactory().decoder_for(ch.message_encoding, schema)(msg.data).tick)
                     continue
                 out = followed_dec[ch.topic](msg.data)
                 if out.header.frame_id == 'world':   # the first of a tick: the graph's own node
@@ -174,16 +175,6 @@ def _load(path: Path, duration_s: Optional[float]) -> tuple[list[Input], dict, d
     if not applied:
         raise RecordingError(f'{path}: no /sim/applied_commands to compare with')
     return inputs, applied, read_metadata(path), {c: followed[topic] for c, topic in REFERENCE_CONSUMERS.items()}
-
-
-def _old_bundle_tick(data: bytes) -> int:
-    """The tick of an AnchorReferenceArray recorded before reference_stamp existed: right after
-    the header, which is the same in both layouts (decoded up to it)."""
-    import struct
-    n = struct.unpack_from('<I', data, 12)[0]            # 4 encapsulation + 8 stamp, then frame_id
-    off = 16 + n
-    off += (-(off - 4)) % 8                               # uint64 aligned relative to the CDR body
-    return struct.unpack_from('<Q', data, off)[0]
 
 
 Step = tuple[str, bytes, Optional[int]]   # (publisher: 'state', '/internal_motion' or a consumer, CDR, tick)

@@ -37,7 +37,7 @@ _UAV_TOPIC = re.compile(r"^/uav(\d+)/(anchor_reference|command)$")
 
 
 def _stamp(h: Any) -> float:
-    return float(h.stamp.sec) + 1e-9 * float(h.stamp.nanosec)
+    return _stamp_of(h.stamp)
 
 
 def _stamp_of(stamp: Any) -> float:

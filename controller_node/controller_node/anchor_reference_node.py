@@ -90,7 +90,7 @@ class AnchorReferenceNode(Node):
         # ticks whose anchors followed the task-space controller's reference instead of this
         # node's own newest one (see _on_tick)
         self.health.counters.extra['reference_from_task_space'] = 0
-        self._commands: dict[int, tuple[float, PayloadReference]] = {}  # tick -> (stamp, reference)
+        self._commands: dict[int, tuple[float, Any]] = {}  # tick -> (its reference's stamp, the command)
         self.health.watch_publishers(TOPIC_STATE, TOPIC_TENSIONS, TOPIC_REFERENCE)
         self._join = TickJoin(('state', 'tensions'), self._on_tick)
         self.add_on_set_parameters_callback(on_set_validator(self._specs, self._apply))
@@ -179,7 +179,7 @@ class AnchorReferenceNode(Node):
 
     def _on_command(self, msg: TaskSpaceCommand) -> None:
         """The reference the task-space controller followed at a tick (its held reference is in
-        the command): kept for the join of that tick."""
+        the command): kept for the join of that tick, decoded only if it is needed there."""
         if not cv.is_finite_msg(msg):
             self.health.reject('nonfinite', TOPIC_TASK_SPACE)
             return
@@ -188,7 +188,7 @@ class AnchorReferenceNode(Node):
         if problem is not None:
             self.health.reject('invalid', f'{TOPIC_TASK_SPACE} ({problem})')
             return
-        self._commands[int(msg.tick)] = (cv.stamp_to_s(msg.reference_stamp), cv.reference_of_task_space_command(msg))
+        self._commands[int(msg.tick)] = (cv.stamp_to_s(msg.reference_stamp), msg)
         while len(self._commands) > COMMANDS_KEPT:
             del self._commands[min(self._commands)]
 
@@ -284,7 +284,7 @@ class AnchorReferenceNode(Node):
             # 2.4 cm off its wrench's reference, slack cables, 150 mm): the anchors follow the
             # wrench's reference, the tick redone from the formation it started from
             self.formation, self.alpha, self._t_prev = before
-            redone = self._prepare(state, geo, command[1])
+            redone = self._prepare(state, geo, cv.reference_of_task_space_command(command[1]))
             if redone is not None:
                 outs, reference_stamp_s = redone, command[0]
                 self.health.counters.extra['reference_from_task_space'] += 1

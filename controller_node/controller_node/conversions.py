@@ -269,19 +269,27 @@ def measured_cable_geometry(team: Team, msg: SystemState) -> CableGeometry:
 # PayloadReference
 # ---------------------------------------------------------------------------------------------
 def payload_reference_from_msg(msg: PayloadReferenceMsg) -> PayloadReference:
-    return PayloadReference(
-        p_W=vec(msg.pose.position), R_WL=rot_from_quat_msg(msg.pose.orientation),
-        v_W=vec(msg.twist.linear), omega_W=vec(msg.twist.angular),
-        a_W=vec(msg.accel.linear), omegadot_W=vec(msg.accel.angular))
+    return _reference_from(msg.pose, msg.twist, msg.accel)
 
 
 def payload_reference_to_msg(ref: PayloadReference, header: Header, tick: int) -> PayloadReferenceMsg:
     msg = PayloadReferenceMsg(header=header, tick=int(tick))
-    msg.pose.position = point_msg(ref.p_W)
-    msg.pose.orientation = quat_msg_from_rot(ref.R_WL)
-    msg.twist.linear, msg.twist.angular = vector3_msg(ref.v_W), vector3_msg(ref.omega_W)
-    msg.accel.linear, msg.accel.angular = vector3_msg(ref.a_W), vector3_msg(ref.omegadot_W)
+    _set_reference(msg.pose, msg.twist, msg.accel, ref)
     return msg
+
+
+def _reference_from(pose: Any, twist: Any, accel: Any) -> PayloadReference:
+    """A reference from its Pose, Twist and Accel messages (PayloadReference, TaskSpaceCommand)."""
+    return PayloadReference(p_W=vec(pose.position), R_WL=rot_from_quat_msg(pose.orientation),
+                            v_W=vec(twist.linear), omega_W=vec(twist.angular),
+                            a_W=vec(accel.linear), omegadot_W=vec(accel.angular))
+
+
+def _set_reference(pose: Any, twist: Any, accel: Any, ref: PayloadReference) -> None:
+    """Write ``ref`` into Pose, Twist and Accel messages (the inverse of _reference_from)."""
+    pose.position, pose.orientation = point_msg(ref.p_W), quat_msg_from_rot(ref.R_WL)
+    twist.linear, twist.angular = vector3_msg(ref.v_W), vector3_msg(ref.omega_W)
+    accel.linear, accel.angular = vector3_msg(ref.a_W), vector3_msg(ref.omegadot_W)
 
 
 def hold_reference(ref: PayloadReference) -> PayloadReference:
@@ -348,15 +356,13 @@ def task_space_command_msg(out: TaskSpaceOutput, header: Header, tick: int, R_WL
                            cable_direction=float_list(np.asarray(n_W).reshape(-1)),
                            reference_stamp=s_to_stamp(reference_stamp_s or 0.0))
     if reference is not None:
-        r = payload_reference_to_msg(reference, header, tick)
-        cmd.reference_pose, cmd.reference_twist, cmd.reference_accel = r.pose, r.twist, r.accel
+        _set_reference(cmd.reference_pose, cmd.reference_twist, cmd.reference_accel, reference)
     return cmd
 
 
 def reference_of_task_space_command(msg: TaskSpaceCommand) -> PayloadReference:
     """The reference a task-space command followed (its reference_pose, _twist, _accel)."""
-    return payload_reference_from_msg(PayloadReferenceMsg(pose=msg.reference_pose, twist=msg.reference_twist,
-                                                          accel=msg.reference_accel))
+    return _reference_from(msg.reference_pose, msg.reference_twist, msg.reference_accel)
 
 
 def geometry_from_task_space_command(team: Team, msg: TaskSpaceCommand) -> CableGeometry:

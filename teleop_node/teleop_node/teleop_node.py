@@ -33,7 +33,7 @@ from cable_transport_ros.cli import answer_help
 from cable_transport_ros.fastio import fast_publisher
 
 from teleop_node.runner import run
-from cable_transport.control.reference_hold import coast_s, held_reference
+from cable_transport.control.reference_hold import extrapolated_for_s, held_reference
 from cable_transport.control.task_space import PayloadReference as CoreReference
 from cable_transport.teleop.filter import FilterState, VelocityCommand, initial_state, resume_state, step
 from cable_transport.teleop.mapping import initial_joy_state, map_joy, validate_joy
@@ -140,7 +140,7 @@ class TeleopNode(Node):
                                        throttle_duration_sec=THROTTLE_S)
                 return
             self._state = initial_state(now, *self._init_pose)
-        elif now - self._state.t > coast_s(self.cfg.controllers_reference_timeout_s):
+        elif now - self._state.t > extrapolated_for_s(self.cfg.controllers_reference_timeout_s):
             self._resume(now)
         else:
             new = step(self.cfg.filter_params, self._state, self._cmd, now - self._state.t)

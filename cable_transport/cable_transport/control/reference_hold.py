@@ -65,15 +65,13 @@ def held_reference(ref: PayloadReference, age: float, timeout_s: float,
     """The reference the controllers use ``age`` [s] after ``ref``'s stamp: extrapolated (second
     order) for up to ``min(coast_s, timeout_s)``, then braked to rest and held
     (:func:`braking_reference`); ``timeout_s`` <= 0 (never stale): extrapolated for ever."""
-    if timeout_s <= 0.0:
-        return extrapolate_reference(ref, age)
-    h = min(coast_s, timeout_s)
+    h = extrapolated_for_s(timeout_s, coast_s)
     if age <= h:
         return extrapolate_reference(ref, age)
     return braking_reference(extrapolate_reference(ref, h), age - h)
 
 
-def coast_s(timeout_s: float, coast: float = REFERENCE_COAST_S) -> float:
+def extrapolated_for_s(timeout_s: float, coast: float = REFERENCE_COAST_S) -> float:
     """[s] how long after its stamp a reference is extrapolated before it is braked
     (``held_reference``): ``min(coast, timeout_s)``; infinite for ``timeout_s`` <= 0."""
     return float('inf') if timeout_s <= 0.0 else min(coast, timeout_s)
