@@ -10,6 +10,8 @@
 # Every service lists its peers in ROS_STATIC_PEERS in both modes; the FastDDS profile
 # (FASTRTPS_DEFAULT_PROFILES_FILE, both inlined below) decides whether multicast locators
 # exist, and raises the unicast peer range to the ground station's 8 participants.
+# Both carry the graph's participant announcements (cable_transport_tools/dds_profile.py:
+# a restarted node is heard within 0.5 s instead of up to 3 s).
 # Parameter files: /ws/config (ros_ws/config in the repository). README "Multi-host
 # deployment". UNTESTED: there is no Docker where this file was written; `make test` lints
 # docker/Dockerfile only.
@@ -62,6 +64,12 @@ configs:
         </transport_descriptors>
         <participant profile_name="ct_udp_multicast" is_default_profile="true">
           <rtps>
+            <builtin>
+              <discovery_config>
+                <initialAnnouncements><count>10</count><period><sec>0</sec><nanosec>50000000</nanosec></period></initialAnnouncements>
+                <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+              </discovery_config>
+            </builtin>
             <userTransports>
               <transport_id>ct_udp</transport_id>
             </userTransports>
@@ -83,6 +91,10 @@ configs:
         <participant profile_name="ct_static_peers" is_default_profile="true">
           <rtps>
             <builtin>
+              <discovery_config>
+                <initialAnnouncements><count>10</count><period><sec>0</sec><nanosec>50000000</nanosec></period></initialAnnouncements>
+                <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+              </discovery_config>
               <metatrafficUnicastLocatorList>
                 <locator><udpv4/></locator>
               </metatrafficUnicastLocatorList>

@@ -48,12 +48,16 @@ def pytest_configure(config: pytest.Config) -> None:
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ['ROS_PYTHON_CHECK_FIELDS'] = '1'
     os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    # what ct_demo gives its processes (a restarted node's publisher is found within 0.5 s)
+    from cable_transport_tools.dds_profile import use_profile
+    use_profile(os.environ)
 
 
 def pytest_report_header(config: pytest.Config) -> str:
     return (f"ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID')} "
             f"ROS_AUTOMATIC_DISCOVERY_RANGE={os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')} "
-            f"AMENT_PREFIX_PATH={os.environ.get('AMENT_PREFIX_PATH')}")
+            f"AMENT_PREFIX_PATH={os.environ.get('AMENT_PREFIX_PATH')} "
+            f"FASTRTPS_DEFAULT_PROFILES_FILE={os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE')}")
 
 
 @pytest.fixture(scope='session')

@@ -22,6 +22,7 @@ from typing import Callable, Mapping, Sequence
 
 from cable_transport.errors import ConfigError
 
+from . import dds_profile
 from .mcap_io import RecordingError
 from .pilot import PILOTS, Pilot, check_terminal, human, pilot_command
 from .procs import NodeProcesses, executable, raise_priority, ros_args
@@ -37,6 +38,7 @@ def _env(domain_id: int | None, overrides: Mapping[str, str] | None = None) -> d
                                else int(env.get("ROS_DOMAIN_ID", 0)) or 40 + os.getpid() % 50)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["PYTHONUNBUFFERED"] = "1"
+    dds_profile.use_profile(env)  # announcements that find a restarted node soon (unless the user's)
     env.update(overrides or {})  # e.g. multi-host discovery (cable_transport_tools.multihost)
     return env
 

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from . import dds_profile
+
 PREFIX = "ctmh"  # every namespace this module creates: ctmh-<pid>-<tag>-<host>
 IFNAME = "eth0"  # the host side of each link, inside its namespace
 
@@ -34,31 +36,9 @@ IFNAME = "eth0"  # the host side of each link, inside its namespace
 # ROS_STATIC_PEERS address to the initial peers; FastDDS then tries participant ids
 # 0..maxInitialPeersRange-1 on it, 4 by default: the ground station runs 8 participants, so
 # the range is raised. The unicast metatraffic locator keeps FastDDS from creating the default
-# multicast one (what the rmw itself does for LOCALHOST), UDPv4 is the only transport.
-STATIC_PEERS_PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>ct_udp</transport_id>
-      <type>UDPv4</type>
-      <maxInitialPeersRange>32</maxInitialPeersRange>
-    </transport_descriptor>
-  </transport_descriptors>
-  <participant profile_name="ct_static_peers" is_default_profile="true">
-    <rtps>
-      <builtin>
-        <metatrafficUnicastLocatorList>
-          <locator><udpv4/></locator>
-        </metatrafficUnicastLocatorList>
-      </builtin>
-      <userTransports>
-        <transport_id>ct_udp</transport_id>
-      </userTransports>
-      <useBuiltinTransports>false</useBuiltinTransports>
-    </rtps>
-  </participant>
-</profiles>
-"""
+# multicast one (what the rmw itself does for LOCALHOST), UDPv4 is the only transport. Its
+# participant announcements are dds_profile's (a restarted node is found within 0.5 s).
+STATIC_PEERS_PROFILE = dds_profile.STATIC_PEERS_PROFILE  # the README's static_peers.xml
 
 DISCOVERY_MODES = ("multicast", "static_peers")
 
@@ -265,7 +245,8 @@ class Topology:
             raise ValueError(f"discovery must be one of {DISCOVERY_MODES}, got {discovery!r}")
         env: dict[str, str | None] = {
             "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4", "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
-            "ROS_STATIC_PEERS": None, "FASTRTPS_DEFAULT_PROFILES_FILE": None}
+            "ROS_STATIC_PEERS": None, "FASTDDS_DEFAULT_PROFILES_FILE": None,
+            "FASTRTPS_DEFAULT_PROFILES_FILE": str(dds_profile.profile_file(dds_profile.profiles_xml()))}
         if discovery == "static_peers":
             gs = self.hosts["gs"].addr
             peers = [h.addr for h in self.hosts.values()] if host == "gs" else [gs]

@@ -14,8 +14,8 @@ once its KEEP_LAST queue is full, as with ``ros2 bag play``; rclpy's SingleThrea
 one callback per ``spin_once``, is such a subscriber for a whole demo run at depth 1000). The CDR bytes of the file go out as they are (no decode; the message classes
 are only needed to create the publishers). QoS per topic comes from the recording's
 ``offered_qos_profiles`` (reliable / transient local only if every recorded publisher was).
-Its writers send FastDDS heartbeats every 5 ms (a profile of its own, unless
-FASTRTPS_DEFAULT_PROFILES_FILE is set), so acknowledgements come quickly.
+Its writers send FastDDS heartbeats every 5 ms (the graph's profile with that added, unless
+the user named a profile in FASTRTPS_DEFAULT_PROFILES_FILE), so acknowledgements come quickly.
 
 ``--clock``: the recording's ``/clock`` (the simulator's time) is played even if the topic
 patterns leave it out, so ``use_sim_time`` nodes follow the replayed sim time; a recording
@@ -32,17 +32,16 @@ bad remap) is one line on stderr and exit status 1.
 from __future__ import annotations
 
 import argparse
-import atexit
 import contextlib
 import os
 import select
 import statistics
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from typing import Any, Optional, Sequence
 
+from . import dds_profile
 from .mcap_io import RecordingError
 from .playlist import Playlist, PlayError, Schedule, iter_raw, make_playlist, parse_remaps
 
@@ -338,25 +337,15 @@ def main(argv: Optional[list[str]] = None) -> int:
 
 # FastDDS writers send their heartbeat every 3 s by default, and readers acknowledge on a
 # heartbeat: --rate 0's wait for acknowledgements then took ~1.3 s per 50 messages (6979
-# messages of a demo run in 384 s). ct_play's own writers beat every 5 ms instead.
-_WRITER_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
-<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <data_writer profile_name="ct_play_writer" is_default_profile="true">
-    <times><heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod></times>
-  </data_writer>
-</profiles>
-"""
+# messages of a demo run in 384 s). ct_play's own writers beat every 5 ms instead, in the
+# graph's own profile (dds_profile: its participant announcements) unless the user gave one.
+WRITER_HEARTBEAT_NS = 5_000_000
 
 
 def _writer_profile() -> None:
-    """Use _WRITER_PROFILE for this process, unless the user gave a FastDDS profile file."""
-    if os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE') or os.environ.get('FASTDDS_DEFAULT_PROFILES_FILE'):
-        return
-    fd, path = tempfile.mkstemp(prefix='ct_play_', suffix='.xml')
-    with os.fdopen(fd, 'w') as f:
-        f.write(_WRITER_PROFILE)
-    os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = path
-    atexit.register(lambda: os.path.exists(path) and os.unlink(path))
+    """Use the graph's profile with WRITER_HEARTBEAT_NS writers for this process, unless the
+    user named a FastDDS profile file."""
+    dds_profile.use_profile(os.environ, dds_profile.profiles_xml(writer_heartbeat_ns=WRITER_HEARTBEAT_NS))
 
 
 def _run(args: Any, playlist: Playlist, clock_rate_hz: float) -> int:
