@@ -250,8 +250,11 @@ def test_report_measures_against_the_followed_reference_through_a_recording_gap(
         reader = make_reader(f)
         records = list(reader.iter_messages(log_time_order=True))
         metadata = [(m.name, dict(m.metadata)) for m in reader.iter_metadata()]
-    t0 = next(m.log_time for _, c, m in records if c.topic == "/payload/reference")
-    cut = (t0 + 8_000_000_000, t0 + 9_500_000_000)   # [ns] a gap of 1.5 s in the pilot's motion
+    # a gap of 75 references (1.5 s of the pilot's motion at 50 Hz) a third into the run, by
+    # count: a log-time window holds fewer of them the slower the machine runs the lockstep
+    refs = [m.log_time for _, c, m in records if c.topic == "/payload/reference"]
+    first = len(refs) // 3
+    cut = (refs[first], refs[first + 75])   # [ns]
     gap = tmp_path / "gap.mcap"
     _copy_recording(records, metadata, gap, lambda c, m: None if c.topic == "/payload/reference"
                     and cut[0] <= m.log_time < cut[1] else m.log_time)
