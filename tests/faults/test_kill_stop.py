@@ -86,6 +86,8 @@ def _fault_trial(runs: Path, node: str, action: str, at_s: float, hold_s: float,
         extra["thrust_step_before_N"] = float(before.max()) if before.size else None
     extra["report_max_pos_err_m"] = s["max_pos_err_m"]  # against the newest reference extrapolated for ever
     extra["slack_events"] = s.get("sim_slack_events")
+    # ticks whose followed reference the recorder lacks (a restarted publisher matched late)
+    extra["reference_unrecorded_ticks"] = s.get("reference_unrecorded_ticks")
     err = _suite.max_error(t, e_p)
     ok = status == "completed" and rejoined and err is not None
     rec = _suite.recovery_s(t, e_p, t_back)
