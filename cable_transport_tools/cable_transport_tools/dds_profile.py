@@ -98,10 +98,14 @@ STATIC_PEERS_PROFILE = profiles_xml(static_peers=True)
 
 def profile_file(xml: str, directory: str | os.PathLike[str] | None = None) -> Path:
     """Path of a file holding ``xml``, named by its content (``ct_fastdds_<hash>.xml`` in
-    ``directory``, default the temporary directory), written atomically if it is not there:
-    any number of processes can ask for it at once, and it outlives none of them."""
+    ``directory``, default a directory of this user's in the temporary directory), written
+    atomically if it is not there: any number of processes can ask for it at once, and the
+    next run finds it."""
     digest = hashlib.sha256(xml.encode()).hexdigest()[:16]
-    path = Path(directory or tempfile.gettempdir()) / f"{_FILE_PREFIX}{digest}.xml"
+    if directory is None:
+        directory = Path(tempfile.gettempdir()) / f"cable_transport-{os.getuid()}"
+        directory.mkdir(mode=0o700, exist_ok=True)
+    path = Path(directory) / f"{_FILE_PREFIX}{digest}.xml"
     try:
         if path.read_text() == xml:
             return path
