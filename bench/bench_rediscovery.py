@@ -147,16 +147,15 @@ def one_config(profile: str | None, domain: int, restarts: int, life_s: float, w
 def idle_cpu(profile: str | None, domain: int, seconds: float, participants: int = 15) -> float:
     """CPU time per second [s/s] that ``participants`` idle nodes (one process each, nothing
     but discovery) take together: the price of the announcements."""
+    sys.path.insert(0, str(HERE))
+    from bench_executor import _proc_cpu_s
+
     env = _env(profile, domain)
     procs = [subprocess.Popen([sys.executable, "-c", IDLE], env=env, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL) for _ in range(participants)]
 
     def cpu_s() -> float:
-        total = 0.0
-        for p in procs:
-            fields = Path(f"/proc/{p.pid}/stat").read_text().rsplit(")", 1)[1].split()
-            total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-        return total
+        return sum(_proc_cpu_s(p.pid) for p in procs)
 
     try:
         time.sleep(15.0)  # started and discovered

@@ -28,7 +28,7 @@ import hashlib
 import os
 import tempfile
 from pathlib import Path
-from typing import MutableMapping
+from typing import Mapping, MutableMapping
 
 PROFILE_ENV_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 
@@ -119,7 +119,7 @@ def profile_file(xml: str, directory: str | os.PathLike[str] | None = None) -> P
     return path
 
 
-def user_profile(env: MutableMapping[str, str]) -> str | None:
+def user_profile(env: Mapping[str, str]) -> str | None:
     """The profile file the user chose in ``env`` (None if unset or one of ours)."""
     for var in PROFILE_ENV_VARS:
         value = env.get(var)
